@@ -4,16 +4,17 @@
 # depends on the launcher: each process is an ordinary program that finds the
 # others by the graph prefix.
 #
-#   cargo build --release -p hexacue        # builds hexacue and the 5 processes
+#   cargo build --release -p hexacue        # the one binary
 #   launch/manual.sh                        # ride 20 s, park, stop
 #   PREFIX=mine DURATION=60 RT=1 launch/manual.sh
 #
-# BIN: where the binaries are (default target/release); PREFIX: graph prefix
+# Each process is `hexacue node <stage>` (it names itself hexacue-<stage>).
+# HEXACUE: the binary (default target/release/hexacue); PREFIX: graph prefix
 # (default "manual"); DURATION: seconds to ride; RT=1: SCHED_FIFO 80 on CPU 1
 # with mlockall, where permitted (each process warns once where not).
 set -euo pipefail
 
-BIN=${BIN:-target/release}
+HEXACUE=${HEXACUE:-target/release/hexacue}
 PREFIX=${PREFIX:-manual}
 DURATION=${DURATION:-20}
 RT_ARGS=()
@@ -36,7 +37,7 @@ stop_all() {
 trap stop_all EXIT
 trap 'exit 130' INT TERM
 
-ctl() { "$BIN/hexacue" ctl "$@" --prefix "$PREFIX"; }
+ctl() { "$HEXACUE" ctl "$@" --prefix "$PREFIX"; }
 
 # Wait until `name` publishes a status other than "starting".
 wait_ready() {
@@ -59,7 +60,7 @@ wait_ready() {
 start() {
     local name=$1
     shift
-    "$BIN/hexacue-$name" --prefix "$PREFIX" --log warn "${RT_ARGS[@]}" "$@" &
+    "$HEXACUE" node "$name" --prefix "$PREFIX" --log warn "${RT_ARGS[@]}" "$@" &
     PID[$name]=$!
     wait_ready "$name"
 }

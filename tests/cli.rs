@@ -162,3 +162,65 @@ fn workspace_prints_six_axes() {
     assert!(o.status.success());
     assert!(stdout(&o).contains("pitch"));
 }
+
+#[test]
+fn the_same_mistake_takes_the_same_fatal_path_in_sim_and_in_a_process() {
+    let sim = hexacue(&["sim", "--scenario", "builtin:bogus"]);
+    let node = hexacue(&[
+        "node",
+        "input",
+        "--scenario",
+        "builtin:bogus",
+        "--prefix",
+        &format!("bogus{}", std::process::id()),
+    ]);
+    assert_eq!(sim.status.code(), Some(2), "{}", stderr(&sim));
+    assert_eq!(node.status.code(), Some(2), "{}", stderr(&node));
+    let (es, en) = (stderr(&sim), stderr(&node));
+    assert!(es.starts_with("hexacue: error: "), "{es}");
+    assert!(en.starts_with("hexacue-input: error: "), "{en}");
+    // The same message after the program name.
+    let body = |e: &str| e.split_once("error: ").map(|(_, b)| b.to_string());
+    assert_eq!(body(&es), body(&en));
+}
+
+#[test]
+fn the_log_level_is_a_flag_or_a_config_key_and_a_bad_one_is_refused() {
+    let o = hexacue(&["config", "dump", "--log", "info"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = hexacue(&["config", "dump", "--set", "log.filter=\"debug\""]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("filter = \"debug\""));
+    let o = hexacue(&["config", "dump", "--set", "log.filter=\"no such; level\""]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("log.filter"), "{}", stderr(&o));
+    let o = hexacue(&["config", "dump", "--log", "warn,=="]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--log"), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_args_of_a_stage_in_a_launch_file_are_refused_before_anything_starts() {
+    let dir = std::env::temp_dir().join(format!("hexacue-cli-launch-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let file = dir.join("bad.toml");
+    std::fs::write(
+        &file,
+        "[graph]\nprefix = \"badargs\"\n\
+         [[process]]\nname = \"input\"\nstage = \"input\"\nargs = [\"--no-such-flag\"]\n",
+    )
+    .expect("write");
+    let o = hexacue(&["run", file.to_str().expect("utf8")]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--no-such-flag"), "{}", stderr(&o));
+    std::fs::write(
+        &file,
+        "[graph]\nprefix = \"badargs\"\n\
+         [[process]]\nname = \"input\"\nstage = \"input\"\nargs = [\"--scenario\", \"builtin:nope\"]\n",
+    )
+    .expect("write");
+    let o = hexacue(&["run", file.to_str().expect("utf8")]);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("builtin:nope"), "{}", stderr(&o));
+}

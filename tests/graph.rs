@@ -1,8 +1,8 @@
-//! The process graph over iceoryx2, end to end: the real binaries, the
-//! default launch file, each test on its own graph prefix, each with a
-//! watchdog that kills what it started. Timing is asserted only with wide
-//! margins (a noisy 2-core VM); the figures belong to the benchmark
-//! (`cargo bench -p hexacue --bench graph_latency`).
+//! The process graph over iceoryx2, end to end: the real binary (`hexacue
+//! run`, `hexacue node <stage>`), the default launch file, each test on its
+//! own graph prefix, each with a watchdog that kills what it started.
+//! Timing is asserted only with wide margins (a noisy 2-core VM); the
+//! figures belong to the timing benchmark (docs/graph.md, "Figures").
 //!
 //! The tests run one after the other (a lock): two graphs pinned to the same
 //! CPU would measure each other.
@@ -13,7 +13,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use hexacue::sim::Chain;
+use hexacue::chain::Chain;
 use hexacue_common::config::Config;
 use hexacue_common::constants::FRAME_PERIOD_S;
 use hexacue_common::wire::{
@@ -105,17 +105,6 @@ fn summary_path(p: &str) -> PathBuf {
     std::env::temp_dir().join(format!("hexacue-{p}-summary.json"))
 }
 
-fn pose(c: &PlatformCommand) -> Pose {
-    Pose {
-        x_m: c.x_m,
-        y_m: c.y_m,
-        z_m: c.z_m,
-        roll_rad: c.roll_rad,
-        pitch_rad: c.pitch_rad,
-        yaw_rad: c.yaw_rad,
-    }
-}
-
 #[test]
 fn the_default_graph_runs_end_to_end_within_limits() {
     let _serial = serial();
@@ -160,12 +149,33 @@ fn the_default_graph_runs_end_to_end_within_limits() {
     let mut leg_frames: Vec<Frame<LegCommand>> = Vec::new();
     let mut pose_frames: Vec<Frame<PlatformCommand>> = Vec::new();
     let end = Instant::now() + Duration::from_secs(90);
+    let mut names: Vec<String> = Vec::new();
     while launcher.child().try_wait().expect("try_wait").is_none() {
         assert!(Instant::now() < end, "hexacue run did not finish in 90 s");
         legs.drain(|f| leg_frames.push(f)).expect("legs");
         poses.drain(|f| pose_frames.push(f)).expect("poses");
+        // Until all five have named themselves (the last one spawned
+        // may still be starting).
+        let complete = names.len() == 5 && names.iter().all(|n| n != "hexacue");
+        if !complete && !leg_frames.is_empty() {
+            names = child_comms(launcher.child().id());
+            names.sort();
+        }
         std::thread::sleep(Duration::from_millis(10));
     }
+    // The five processes ran under their names (one binary, PR_SET_NAME;
+    // the kernel keeps 15 bytes).
+    assert_eq!(
+        names,
+        [
+            "hexacue-dynamic",
+            "hexacue-input",
+            "hexacue-kinemat",
+            "hexacue-servo",
+            "hexacue-washout"
+        ],
+        "process names while running"
+    );
     let status = launcher.wait(Duration::from_secs(1));
     let stderr = launcher.stderr();
     assert!(status.success(), "hexacue run failed: {status}\n{stderr}");
@@ -252,7 +262,7 @@ fn the_default_graph_runs_end_to_end_within_limits() {
     let mut matched = 0;
     for f in &running {
         if let Some(pc) = by_seq.get(&f.header.seq) {
-            let ik = rig.inverse(&pose(&pc.value));
+            let ik = rig.inverse(&Pose::from(pc.value));
             if (0..6).all(|i| (ik[i] - f.value.leg_length_m[i]).abs() < 1e-3) {
                 matched += 1;
             }
@@ -282,7 +292,7 @@ fn the_default_graph_runs_end_to_end_within_limits() {
             break; // first gap: the stages' states diverge from here
         }
         let offline = chain.step().washout.pose;
-        assert_eq!(pose(&f.value), offline, "frame {k}");
+        assert_eq!(Pose::from(f.value), offline, "frame {k}");
         compared += 1;
     }
     assert!(compared >= 1, "no contiguous frames from seq 0");
@@ -325,6 +335,27 @@ fn wait_ctl(p: &str, launcher: &mut Watchdog, what: &str, ok: impl Fn(&str) -> b
         assert!(Instant::now() < end, "{what} not within 60 s: {text}");
         std::thread::sleep(Duration::from_millis(100));
     }
+}
+
+/// `/proc/PID/comm` of every child of `parent`.
+fn child_comms(parent: u32) -> Vec<String> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
+        let Ok(stat) = std::fs::read_to_string(e.path().join("stat")) else {
+            continue;
+        };
+        let (Some(open), Some(close)) = (stat.find('('), stat.rfind(')')) else {
+            continue;
+        };
+        let ppid = stat[close + 2..]
+            .split(' ')
+            .nth(1)
+            .and_then(|v| v.parse::<u32>().ok());
+        if ppid == Some(parent) {
+            out.push(stat[open + 1..close].to_string());
+        }
+    }
+    out
 }
 
 /// The pid of the child of `parent` running `comm` (from /proc).
@@ -430,11 +461,11 @@ fn a_stage_whose_upstream_goes_silent_reports_misses_within_period_plus_grace() 
     )
     .expect("status subscriber");
     let mut stage = Watchdog(Some(
-        Command::new(env!("CARGO_BIN_EXE_hexacue-dynamics"))
-            .args(["--prefix", &p, "--log", "warn"])
+        hexacue()
+            .args(["node", "dynamics", "--prefix", &p, "--log", "warn"])
             .stderr(Stdio::piped())
             .spawn()
-            .expect("hexacue-dynamics"),
+            .expect("hexacue node dynamics"),
     ));
     let mut samples: Vec<Frame<ProcessStatus>> = Vec::new();
     let end = Instant::now() + Duration::from_secs(20);
@@ -509,8 +540,8 @@ fn a_launch_file_with_a_cycle_is_refused_with_exit_2() {
     std::fs::write(
         &file,
         "[graph]\nprefix = \"cyc\"\n\
-         [[process]]\nname = \"a\"\nbinary = \"hexacue-input\"\nstart_after = [\"b\"]\n\
-         [[process]]\nname = \"b\"\nbinary = \"hexacue-servo\"\nstart_after = [\"a\"]\n",
+         [[process]]\nname = \"a\"\nstage = \"input\"\nstart_after = [\"b\"]\n\
+         [[process]]\nname = \"b\"\nstage = \"servo\"\nstart_after = [\"a\"]\n",
     )
     .expect("write");
     let out = hexacue().arg("run").arg(&file).output().expect("run");

@@ -54,14 +54,15 @@ fn col(header: &[String], name: &str) -> usize {
         .unwrap_or_else(|| panic!("column {name} missing from {header:?}"))
 }
 
-fn limit_frames(summary: &str) -> u64 {
+/// The count of the summary line that starts with `prefix`.
+fn count_after(summary: &str, prefix: &str) -> u64 {
     let line = summary
         .lines()
-        .find(|l| l.starts_with("frames with a limit exceeded:"))
-        .unwrap_or_else(|| panic!("no limit line in\n{summary}"));
-    line.split(':')
-        .nth(1)
-        .and_then(|v| v.split_whitespace().next())
+        .find(|l| l.starts_with(prefix))
+        .unwrap_or_else(|| panic!("no line `{prefix}` in\n{summary}"));
+    line[prefix.len()..]
+        .split_whitespace()
+        .next()
         .and_then(|v| v.parse().ok())
         .unwrap_or_else(|| panic!("bad limit line {line}"))
 }
@@ -77,7 +78,11 @@ fn every_builtin_in_both_modes_stays_within_limits() {
                 "--washout",
                 mode,
             ]));
-            assert_eq!(limit_frames(&out), 0, "{scenario} {mode}:\n{out}");
+            let washout = "frames with a limit exceeded by the washout's command:";
+            let sent = "frames with a limit exceeded by the leg command sent to the drives:";
+            assert_eq!(count_after(&out, washout), 0, "{scenario} {mode}:\n{out}");
+            assert_eq!(count_after(&out, sent), 0, "{scenario} {mode}:\n{out}");
+            assert!(out.contains(" 0 rejected"), "{scenario} {mode}:\n{out}");
             assert!(out.contains("peak leg use"), "{out}");
         }
     }
@@ -302,4 +307,42 @@ fn sine_flags_set_axis_frequency_and_amplitude() {
         .find(|r| (r[t] - 0.24).abs() < 1e-9)
         .expect("t=0.24");
     assert!(row[fy] > 0.69, "{}", row[fy]);
+}
+
+#[test]
+fn implausible_motion_in_a_scenario_file_is_refused_at_its_line_and_column() {
+    let input = tmp("implausible.csv");
+    std::fs::write(
+        &input,
+        "t_s,f_x,f_y,f_z,w_x,w_y,w_z\n0,0,0,9.80665,0,0,0\n1,1e9,0,9.80665,0,0,0\n2,1e9,0,9.80665,0,0,0\n3,0,0,9.80665,0,0,0\n",
+    )
+    .expect("write");
+    let o = hexacue(&["sim", "--scenario", input.to_str().expect("utf8")]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("implausible.csv:3:2"), "{e}");
+    assert!(e.contains("plausibility.max_specific_force_mps2"), "{e}");
+}
+
+#[test]
+fn the_supervisor_stands_between_the_washout_and_the_drives_in_sim() {
+    // A hard but plausible shove (4 g of surge for 2 s): the washout's
+    // command leaves the limits, the supervisor clamps what the drives get.
+    let input = tmp("shove.csv");
+    std::fs::write(
+        &input,
+        "t_s,f_x,f_y,f_z,w_x,w_y,w_z\n0,0,0,9.80665,0,0,0\n1,0,0,9.80665,0,0,0\n1.02,40,0,9.80665,0,0,0\n3,40,0,9.80665,0,0,0\n3.02,0,0,9.80665,0,0,0\n8,0,0,9.80665,0,0,0\n",
+    )
+    .expect("write");
+    for extra in [&["--no-servo"][..], &[][..]] {
+        let mut args = vec!["sim", "--scenario", input.to_str().expect("utf8")];
+        args.extend_from_slice(extra);
+        let out = ok(&hexacue(&args));
+        let washout = "frames with a limit exceeded by the washout's command:";
+        let sent = "frames with a limit exceeded by the leg command sent to the drives:";
+        assert!(count_after(&out, washout) > 0, "{out}");
+        assert_eq!(count_after(&out, sent), 0, "{out}");
+        let interventions = count_after(&out, "supervisor:");
+        assert!(interventions > 0, "{out}");
+    }
 }

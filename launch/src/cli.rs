@@ -1,28 +1,32 @@
-//! Argument parsing and dispatch.
+//! Argument parsing, logging set-up and dispatch: the `main` of `hexacue`
+//! and of every process of the graph (`hexacue node <stage>`).
 
 use std::path::PathBuf;
 
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 use hexacue_common::config::{Config, ConfigError};
+use hexacue_common::wire::StageKind;
 
-use crate::{geometry_cmd, sim};
+use crate::{exit, geometry_cmd, sim};
 
 /// hexacue — real-time motion-drive stack for Stewart–Gough motion simulators.
 #[derive(Debug, Parser)]
 #[command(name = "hexacue", version, about, propagate_version = true)]
 pub struct Cli {
-    /// Config options shared by every command.
+    /// Options shared by every command.
     #[command(flatten)]
-    pub config: ConfigArgs,
+    pub global: GlobalArgs,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
 }
 
-/// `--config FILE` and repeatable `--set key=value`, accepted by every command.
+/// `--config FILE`, repeatable `--set key=value` and `--log FILTER`,
+/// accepted by every command (and passed on by `hexacue run` to its
+/// processes).
 #[derive(Debug, Clone, Default, Args)]
-pub struct ConfigArgs {
+pub struct GlobalArgs {
     /// TOML config file merged over the built-in default.
     #[arg(long, global = true, value_name = "FILE")]
     pub config: Option<PathBuf>,
@@ -30,9 +34,14 @@ pub struct ConfigArgs {
     /// (e.g. --set washout.tilt.omega_rad_s=[4.0,4.0]); repeatable.
     #[arg(long = "set", global = true, value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+    /// Log filter (overrides the config key `log.filter`, default "warn"):
+    /// a level (error, warn, info, debug, trace, off) or target=level
+    /// directives, e.g. "info,hexacue_runtime=debug".
+    #[arg(long, global = true, value_name = "FILTER")]
+    pub log: Option<String>,
 }
 
-impl ConfigArgs {
+impl GlobalArgs {
     /// The effective, validated config.
     pub fn load(&self) -> Result<Config, ConfigError> {
         Config::load(self.config.as_deref(), &self.sets)
@@ -50,13 +59,18 @@ pub enum Command {
     Kinematics(geometry_cmd::KinematicsCommand),
     /// Print the single-axis limits of the configured platform.
     Workspace(geometry_cmd::WorkspaceArgs),
-    /// Offline simulator: dynamics → washout → kinematics (→ servo) in lock-step.
+    /// Offline simulator: the chain of the graph (dynamics → washout →
+    /// supervisor → servo) in one process, in lock-step.
     Sim(sim::SimArgs),
     /// Run the process graph from a launch file (default: the built-in
     /// launch/default.toml on the figure6 ride).
     Run(crate::run::RunArgs),
     /// Talk to a running graph's supervisor: engage, park, estop, reset, status.
     Ctl(crate::ctl::CtlArgs),
+    /// Run one process of the graph (what `hexacue run` starts; for
+    /// launch/manual.sh and debugging).
+    #[command(subcommand, hide = true)]
+    Node(NodeCommand),
 }
 
 /// `hexacue config ...`
@@ -66,60 +80,112 @@ pub enum ConfigCommand {
     Dump,
 }
 
-/// An error that is the user's to fix (exit status 2).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct UsageError(pub String);
+/// `hexacue node <stage>`: one process of the graph.
+#[derive(Debug, Clone, Subcommand)]
+pub enum NodeCommand {
+    /// The input reader and the graph's 20 ms clock.
+    Input(hexacue_input::node::NodeArgs),
+    /// The bicycle dynamics.
+    Dynamics(hexacue_dynamics::node::NodeArgs),
+    /// The fuzzy washout.
+    Washout(hexacue_washout::node::NodeArgs),
+    /// Inverse kinematics, the safety supervisor and the control service.
+    Kinematics(hexacue_kinematics::node::NodeArgs),
+    /// The servo-drive emulator.
+    Servo(hexacue_servo::node::NodeArgs),
+}
+
+impl NodeCommand {
+    /// Which stage this runs.
+    pub fn stage(&self) -> StageKind {
+        match self {
+            NodeCommand::Input(_) => StageKind::Input,
+            NodeCommand::Dynamics(_) => StageKind::Dynamics,
+            NodeCommand::Washout(_) => StageKind::Washout,
+            NodeCommand::Kinematics(_) => StageKind::Kinematics,
+            NodeCommand::Servo(_) => StageKind::Servo,
+        }
+    }
+
+    /// Run the process until it is stopped.
+    pub fn run(self, cfg: Config) -> Result<()> {
+        match self {
+            NodeCommand::Input(a) => hexacue_input::node::run(cfg, &a),
+            NodeCommand::Dynamics(a) => hexacue_dynamics::node::run(cfg, &a),
+            NodeCommand::Washout(a) => hexacue_washout::node::run(cfg, &a),
+            NodeCommand::Kinematics(a) => hexacue_kinematics::node::run(cfg, &a),
+            NodeCommand::Servo(a) => hexacue_servo::node::run(cfg, &a),
+        }
+    }
+
+    /// Parse `args` as the options of `hexacue node <stage>` (what the
+    /// launcher checks before it starts anything).
+    pub fn parse(stage: StageKind, args: &[String]) -> Result<NodeCommand, clap::Error> {
+        #[derive(Debug, Parser)]
+        #[command(name = "hexacue node", no_binary_name = true)]
+        struct One {
+            #[command(subcommand)]
+            node: NodeCommand,
+        }
+        let argv = std::iter::once(stage.name().to_string()).chain(args.iter().cloned());
+        One::try_parse_from(argv).map(|o| o.node)
+    }
+}
 
 /// Run the command line; returns the process exit code.
 pub fn main() -> i32 {
     let cli = Cli::parse();
-    init_tracing();
+    let program = match &cli.command {
+        Command::Node(n) => hexacue_runtime::process::process_name(n.stage()),
+        _ => "hexacue".to_string(),
+    };
     match dispatch(cli) {
         Ok(code) => code,
-        Err(e) => {
-            eprintln!("hexacue: error: {e:#}");
-            exit_code(&e)
-        }
+        Err(e) => exit::report(&program, &e),
     }
 }
 
-fn init_tracing() {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+/// Install the tracing subscriber (stderr) with `filter`; a filter that does
+/// not parse is a config error naming where it came from.
+pub fn init_tracing(filter: &str, from_flag: bool) -> Result<(), ConfigError> {
+    let f = tracing_subscriber::EnvFilter::try_new(filter).map_err(|e| {
+        ConfigError::invalid(
+            if from_flag { "--log" } else { "log.filter" },
+            format!("{filter:?}"),
+            format!("a tracing filter such as \"warn\" or \"info,hexacue_runtime=debug\" ({e})"),
+        )
+    })?;
     let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
+        .with_env_filter(f)
         .with_writer(std::io::stderr)
+        .with_target(false)
         .try_init();
-}
-
-/// 2 for errors the user must fix (usage, config, input files), else 1.
-pub fn exit_code(e: &anyhow::Error) -> i32 {
-    let user = e.chain().any(|c| {
-        c.is::<ConfigError>() || c.is::<UsageError>() || c.is::<hexacue_input::ScenarioError>()
-    });
-    if user {
-        2
-    } else {
-        1
-    }
+    Ok(())
 }
 
 fn dispatch(cli: Cli) -> Result<i32> {
-    let mut config = cli.config.clone();
+    let mut global = cli.global.clone();
     if let Command::Sim(args) = &cli.command {
-        config.sets.extend(args.config_overrides()?);
+        global.sets.extend(args.config_overrides()?);
     }
-    let cfg = config.load()?;
+    if let Some(log) = &global.log {
+        // Before the config, so a config error can still be logged.
+        init_tracing(log, true)?;
+    }
+    let cfg = global.load()?;
+    if global.log.is_none() {
+        init_tracing(&cfg.log.filter, false)?;
+    }
     match cli.command {
         Command::Config(ConfigCommand::Dump) => {
             print!("{}", cfg.to_toml_string());
-            Ok(0)
+            Ok(exit::OK)
         }
         Command::Kinematics(k) => geometry_cmd::kinematics(&cfg, k),
         Command::Workspace(w) => geometry_cmd::workspace(&cfg, w),
         Command::Sim(args) => sim::run(&cfg, &args),
-        Command::Run(args) => crate::run::run_command(args, &config),
+        Command::Run(args) => crate::run::run_command(args, &global),
         Command::Ctl(args) => crate::ctl::ctl_command(args),
+        Command::Node(node) => node.run(cfg).map(|()| exit::OK),
     }
 }

@@ -9,8 +9,8 @@ use std::time::Duration;
 
 use anyhow::{Context, Result};
 use hexacue_common::wire::{
-    status_service, ControlCommand, ControlResponse, FaultCode, ProcessState, ProcessStatus,
-    StageKind, SupervisorState,
+    status_service, ControlCommand, ControlResponse, ProcessState, ProcessStatus, StageKind,
+    SupervisorFault, SupervisorState,
 };
 use hexacue_runtime::cleanup::alive_node_names;
 use hexacue_runtime::control::ControlClient;
@@ -18,7 +18,7 @@ use hexacue_runtime::graph::{validate_prefix, Graph, DEFAULT_PREFIX};
 use hexacue_runtime::ports::FrameSubscriber;
 use hexacue_runtime::time::monotonic_ns;
 
-use crate::cli::UsageError;
+use hexacue_common::UsageError;
 
 /// `hexacue ctl` arguments.
 #[derive(Debug, Clone, clap::Args)]
@@ -64,7 +64,7 @@ impl CtlCommand {
 /// One line describing a control answer.
 pub fn describe(r: &ControlResponse) -> String {
     let state = SupervisorState::from_code(r.state).map_or("?", |s| s.name());
-    let fault = FaultCode::from_code(r.fault).map_or("?", |f| f.name());
+    let fault = SupervisorFault::from_code(r.fault).map_or("?", |f| f.name());
     format!(
         "supervisor: {state} (fault: {fault}, engage requested: {}, transitions: {}, interventions: {}, rejected: {})",
         if r.engage_requested == 1 { "yes" } else { "no" },

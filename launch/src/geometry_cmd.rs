@@ -7,7 +7,7 @@ use hexacue_common::frames::POSE_AXES;
 use hexacue_common::Pose;
 use hexacue_kinematics::StewartPlatform;
 
-use crate::cli::UsageError;
+use hexacue_common::UsageError;
 
 /// `hexacue kinematics ...`
 #[derive(Debug, Subcommand)]

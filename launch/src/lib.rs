@@ -1,13 +1,14 @@
-//! The `hexacue` command-line tool: config handling, kinematics queries, the
-//! offline simulator (`hexacue sim`) and, in later modules, the launcher of
-//! the process graph.
+//! `hexacue`: the one binary of the stack. Its commands: the process graph
+//! (`run`, `ctl`, and the hidden `node <stage>` that runs one process of
+//! it), the offline simulator (`sim`, on the same [`chain::Chain`] as the
+//! tests and benches), and config and kinematics queries.
 //!
-//! Exit codes (one fatal path, in [`cli::main`]): 0 success; 1 a runtime
-//! failure; 2 invalid usage, config or input (the message names what was
-//! wrong and what is allowed).
+//! Exit codes: one fatal path, [`exit`].
 
+pub mod chain;
 pub mod cli;
 pub mod ctl;
+pub mod exit;
 pub mod geometry_cmd;
 pub mod run;
 pub mod sim;

@@ -18,17 +18,19 @@ use anyhow::{Context, Result};
 use nix::sys::signal::{kill, Signal};
 use nix::unistd::Pid;
 
+use hexacue_runtime::process::process_name;
 use hexacue_runtime::rt::{set_affinity, set_fifo_priority, WarnOnce};
 
-use super::launch_file::{ProcessSpec, RestartPolicy};
+use super::launch_file::{Executable, ProcessSpec};
 
 /// What every child is started with besides its own section.
 #[derive(Debug, Clone)]
 pub struct Common {
     /// Graph prefix.
     pub prefix: String,
-    /// `--log` filter.
-    pub log: String,
+    /// `hexacue run --log` (passed on; without it each process reads
+    /// `log.filter` from the same config).
+    pub log: Option<String>,
     /// Pass `--mlockall`.
     pub mlockall: bool,
     /// `hexacue run --config`.
@@ -44,18 +46,8 @@ pub struct Managed {
     pub spec: ProcessSpec,
     /// The running child, if any.
     pub child: Option<Child>,
-    /// Restart times within the policy window.
-    window: Vec<Instant>,
-    /// Restarts so far.
-    pub restarts: u32,
-    /// When the pending restart is due.
-    pub restart_at: Option<Instant>,
     /// Exit statuses seen, as text.
     pub exits: Vec<String>,
-    /// Exceeded `max_restarts` in the window.
-    pub gave_up: bool,
-    /// Exited and will not be restarted.
-    pub finished: bool,
 }
 
 /// `exit 0`, `exit 3`, `signal 9`.
@@ -73,12 +65,7 @@ impl Managed {
         Managed {
             spec,
             child: None,
-            window: Vec::new(),
-            restarts: 0,
-            restart_at: None,
             exits: Vec::new(),
-            gave_up: false,
-            finished: false,
         }
     }
 
@@ -92,17 +79,29 @@ impl Managed {
         self.child.as_ref().map(|c| c.id() as i32)
     }
 
-    /// The command line for this process.
+    /// The command line for this process: a built-in stage is
+    /// `/proc/self/exe node <stage>` (`argv[0]` `hexacue-<stage>`), an external
+    /// program its path; both get the extra `args`, then the graph options.
     pub fn command(&self, common: &Common) -> Command {
         let s = &self.spec.section;
-        let mut cmd = Command::new(&self.spec.exe);
+        let mut cmd = match &self.spec.exe {
+            Executable::Stage(stage) => {
+                // The launcher's own image, even if its file was replaced or
+                // deleted since it started (a rebuild).
+                let mut c = Command::new("/proc/self/exe");
+                c.arg0(process_name(*stage)).arg("node").arg(stage.name());
+                c
+            }
+            Executable::Program(p) => Command::new(p),
+        };
         cmd.args(&s.args)
             .arg("--prefix")
             .arg(&common.prefix)
             .arg("--name")
-            .arg(&s.name)
-            .arg("--log")
-            .arg(&common.log);
+            .arg(&s.name);
+        if let Some(log) = &common.log {
+            cmd.arg("--log").arg(log);
+        }
         if let Some(c) = self.spec.config.as_ref().or(common.config.as_ref()) {
             cmd.arg("--config").arg(c);
         }
@@ -118,12 +117,20 @@ impl Managed {
         cmd
     }
 
+    /// What the process runs, for messages.
+    pub fn describe(&self) -> String {
+        match &self.spec.exe {
+            Executable::Stage(stage) => format!("hexacue node {}", stage.name()),
+            Executable::Program(p) => p.display().to_string(),
+        }
+    }
+
     /// Start the child and apply priority and affinity where permitted.
     pub fn spawn(&mut self, common: &Common, warn: &mut WarnOnce) -> Result<()> {
         let mut cmd = self.command(common);
         let child = cmd
             .spawn()
-            .with_context(|| format!("starting {} ({})", self.name(), self.spec.exe.display()))?;
+            .with_context(|| format!("starting {} ({})", self.name(), self.describe()))?;
         let pid = child.id() as i32;
         let s = &self.spec.section;
         if !s.cpus.is_empty() {
@@ -149,35 +156,6 @@ impl Managed {
         Some(status)
     }
 
-    /// Decide about an exit at `now`: schedule a restart (with backoff) or
-    /// mark the process finished; `gave_up` when restarts are exhausted.
-    pub fn after_exit(&mut self, status: &ExitStatus, now: Instant) {
-        let s = &self.spec.section;
-        let wanted = match s.restart {
-            RestartPolicy::Never => false,
-            RestartPolicy::OnFailure => !status.success(),
-            RestartPolicy::Always => true,
-        };
-        if !wanted {
-            self.finished = true;
-            return;
-        }
-        let window = Duration::from_secs_f64(s.restart_window_s);
-        self.window.retain(|t| now.duration_since(*t) < window);
-        if self.window.len() as u32 >= s.max_restarts {
-            self.gave_up = true;
-            self.finished = true;
-            return;
-        }
-        let shift = self.window.len().min(16) as u32;
-        let delay = s
-            .backoff_ms
-            .saturating_mul(1u64 << shift)
-            .min(s.backoff_max_ms);
-        self.window.push(now);
-        self.restart_at = Some(now + Duration::from_millis(delay));
-    }
-
     /// Send SIGTERM, wait up to `timeout`, then SIGKILL; reap.
     pub fn stop(&mut self, timeout: Duration) {
         let Some(pid) = self.pid() else {
@@ -191,10 +169,10 @@ impl Managed {
             }
             std::thread::sleep(Duration::from_millis(5));
         }
-        tracing::warn!(
-            process = self.name(),
-            pid,
-            "did not stop after SIGTERM; killing"
+        eprintln!(
+            "hexacue: process `{}` (pid {pid}) did not stop within {:.1} s of SIGTERM; sending SIGKILL",
+            self.name(),
+            timeout.as_secs_f64()
         );
         let _ = kill(Pid::from_raw(pid), Signal::SIGKILL);
         if let Some(c) = self.child.as_mut() {
@@ -227,86 +205,41 @@ fn set_parent_death_kill(cmd: &mut Command, parent: i32) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::run::launch_file::ProcessSection;
+    use crate::run::launch_file::{ProcessSection, ReadyWhen, RestartPolicy};
 
-    fn managed(restart: RestartPolicy, max: u32) -> Managed {
+    fn managed() -> Managed {
         Managed::new(ProcessSpec {
             section: ProcessSection {
                 name: "x".into(),
-                binary: "true".into(),
+                stage: None,
+                program: Some("true".into()),
                 args: vec![],
                 config: None,
                 sets: vec![],
                 cpus: vec![],
                 rt_priority: 0,
-                restart,
-                max_restarts: max,
+                restart: RestartPolicy::Never,
+                max_restarts: 0,
                 restart_window_s: 10.0,
                 backoff_ms: 100,
                 backoff_max_ms: 300,
                 start_after: vec![],
+                ready: ReadyWhen::Status,
             },
-            exe: PathBuf::from("/bin/true"),
+            exe: Executable::Program(PathBuf::from("/bin/true")),
             config: None,
         })
     }
 
-    fn status(code: i32) -> ExitStatus {
-        ExitStatus::from_raw(code << 8)
-    }
-
-    #[test]
-    fn on_failure_restarts_with_doubling_backoff_then_gives_up() {
-        let mut m = managed(RestartPolicy::OnFailure, 3);
-        let t0 = Instant::now();
-        let mut delays = Vec::new();
-        for k in 0..3 {
-            let now = t0 + Duration::from_secs(k);
-            m.after_exit(&status(1), now);
-            delays.push(
-                m.restart_at
-                    .expect("restart")
-                    .duration_since(now)
-                    .as_millis(),
-            );
-            assert!(!m.gave_up);
-        }
-        assert_eq!(delays, vec![100, 200, 300]);
-        m.after_exit(&status(1), t0 + Duration::from_secs(3));
-        assert!(m.gave_up && m.finished);
-    }
-
-    #[test]
-    fn restarts_outside_the_window_do_not_count() {
-        let mut m = managed(RestartPolicy::Always, 1);
-        let t0 = Instant::now();
-        m.after_exit(&status(0), t0);
-        assert!(!m.gave_up);
-        m.after_exit(&status(0), t0 + Duration::from_secs(11));
-        assert!(!m.gave_up);
-        m.after_exit(&status(0), t0 + Duration::from_secs(12));
-        assert!(m.gave_up);
-    }
-
-    #[test]
-    fn never_and_clean_exits_finish() {
-        let mut m = managed(RestartPolicy::Never, 3);
-        m.after_exit(&status(1), Instant::now());
-        assert!(m.finished && !m.gave_up && m.restart_at.is_none());
-        let mut m = managed(RestartPolicy::OnFailure, 3);
-        m.after_exit(&status(0), Instant::now());
-        assert!(m.finished && m.restart_at.is_none());
-    }
-
     #[test]
     fn a_spawned_child_is_reaped_and_its_exit_described() {
-        let mut m = managed(RestartPolicy::Never, 0);
-        m.spec.exe = PathBuf::from("/bin/sh");
+        let mut m = managed();
+        m.spec.exe = Executable::Program(PathBuf::from("/bin/sh"));
         m.spec.section.args = vec!["-c".into(), "exit 3".into()];
         // /bin/sh ignores the graph options after `-c script`.
         let common = Common {
             prefix: "p".into(),
-            log: "warn".into(),
+            log: None,
             mlockall: false,
             config: None,
             sets: vec![],

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+use hexacue_common::wire::StageKind;
 use hexacue_runtime::graph::validate_prefix;
 
 /// The launch file built into the binary (`launch/default.toml`).
@@ -52,15 +53,15 @@ pub enum LaunchError {
         /// The processes in the cycle, `a → b → a`.
         cycle: String,
     },
-    /// A binary was not found.
-    #[error("{origin}: process `{name}`: binary `{binary}` not found (looked in: {looked}); `cargo build --release -p hexacue` builds the five process binaries next to `hexacue`")]
-    MissingBinary {
+    /// An external program was not found.
+    #[error("{origin}: process `{name}`: program `{program}` not found (looked in: {looked})")]
+    MissingProgram {
         /// Where the text came from.
         origin: String,
         /// Process name.
         name: String,
-        /// Binary as given.
-        binary: String,
+        /// Program as given.
+        program: String,
         /// Where it was looked for.
         looked: String,
     },
@@ -76,6 +77,18 @@ pub enum RestartPolicy {
     OnFailure,
     /// Restart whenever it exits while the graph runs.
     Always,
+}
+
+/// When the launcher counts a process as started and goes on to the next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReadyWhen {
+    /// When it publishes a status other than `starting` on its status topic
+    /// (every built-in stage does, and so does a program built on
+    /// `hexacue-runtime`).
+    Status,
+    /// As soon as it is spawned (a program that publishes no status).
+    Spawned,
 }
 
 /// `[graph]` of a launch file.
@@ -106,9 +119,6 @@ pub struct GraphSection {
     /// permitted.
     #[serde(default)]
     pub cpu_dma_latency_zero: bool,
-    /// Log filter passed to every process (`--log`).
-    #[serde(default = "warn")]
-    pub log: String,
 }
 
 /// One `[[process]]` of a launch file.
@@ -117,9 +127,16 @@ pub struct GraphSection {
 pub struct ProcessSection {
     /// Unique name: node name and status topic.
     pub name: String,
-    /// Executable: a bare name is looked for next to `hexacue`, then on
-    /// PATH; a path is relative to the launch file.
-    pub binary: String,
+    /// A built-in stage (`input`, `dynamics`, `washout`, `kinematics`,
+    /// `servo`), run as `hexacue node <stage>` from the launcher's own
+    /// executable. Exactly one of `stage` and `program`.
+    #[serde(default)]
+    pub stage: Option<String>,
+    /// An external program instead (e.g. your own washout): a path
+    /// (relative to the launch file) or a bare name looked up on PATH. It
+    /// gets the same options as a stage (docs/graph.md, "Your own process").
+    #[serde(default)]
+    pub program: Option<String>,
     /// Extra arguments.
     #[serde(default)]
     pub args: Vec<String>,
@@ -155,6 +172,9 @@ pub struct ProcessSection {
     /// Start after these processes are ready (consumers first).
     #[serde(default)]
     pub start_after: Vec<String>,
+    /// When the process counts as ready.
+    #[serde(default = "ready_status")]
+    pub ready: ReadyWhen,
 }
 
 fn yes() -> bool {
@@ -169,8 +189,8 @@ fn park_timeout() -> f64 {
 fn stop_timeout() -> f64 {
     5.0
 }
-fn warn() -> String {
-    "warn".into()
+fn ready_status() -> ReadyWhen {
+    ReadyWhen::Status
 }
 fn on_failure() -> RestartPolicy {
     RestartPolicy::OnFailure
@@ -196,13 +216,23 @@ struct File {
     process: Vec<ProcessSection>,
 }
 
-/// A validated process: its section and resolved executable.
+/// What a process runs.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Executable {
+    /// A built-in stage: `hexacue node <stage>` from the launcher's own
+    /// executable (`/proc/self/exe`).
+    Stage(StageKind),
+    /// An external program.
+    Program(PathBuf),
+}
+
+/// A validated process: its section and what it runs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProcessSpec {
     /// The section as written.
     pub section: ProcessSection,
-    /// The executable to run.
-    pub exe: PathBuf,
+    /// What to run.
+    pub exe: Executable,
     /// The config file, resolved.
     pub config: Option<PathBuf>,
 }
@@ -228,19 +258,19 @@ impl Launch {
                     message: e.to_string(),
                 })?;
                 let base = p.parent().map(Path::to_path_buf).unwrap_or_default();
-                Self::parse(&text, &p.display().to_string(), &base, &exe_dirs())
+                Self::parse(&text, &p.display().to_string(), &base, &path_dirs())
             }
             None => Self::parse(
                 DEFAULT_LAUNCH,
                 "built-in launch/default.toml",
                 Path::new("."),
-                &exe_dirs(),
+                &path_dirs(),
             ),
         }
     }
 
     /// Parse and validate `text`; relative paths resolve against `base`,
-    /// bare binary names in `search` (in order).
+    /// bare program names in `search` (in order).
     pub fn parse(
         text: &str,
         origin: &str,
@@ -368,14 +398,32 @@ impl Launch {
         let mut processes = Vec::new();
         for i in order {
             let section = file.process[i].clone();
-            let exe = resolve_binary(&section.binary, base, search).map_err(|looked| {
-                LaunchError::MissingBinary {
-                    origin: origin.to_string(),
-                    name: section.name.clone(),
-                    binary: section.binary.clone(),
-                    looked,
+            let exe = match (&section.stage, &section.program) {
+                (Some(stage), None) => Executable::Stage(stage_kind(stage).ok_or_else(|| {
+                    invalid(
+                        format!("process[{i}].stage"),
+                        format!("{stage:?}"),
+                        "one of input, dynamics, washout, kinematics, servo",
+                    )
+                })?),
+                (None, Some(program)) => {
+                    Executable::Program(resolve_program(program, base, search).map_err(
+                        |looked| LaunchError::MissingProgram {
+                            origin: origin.to_string(),
+                            name: section.name.clone(),
+                            program: program.clone(),
+                            looked,
+                        },
+                    )?)
                 }
-            })?;
+                _ => {
+                    return Err(invalid(
+                        format!("process[{i}]"),
+                        format!("{:?}", section.name),
+                        "exactly one of `stage = \"<built-in stage>\"` and `program = \"<path>\"`",
+                    ))
+                }
+            };
             let config = section.config.as_ref().map(|c| base.join(c));
             processes.push(ProcessSpec {
                 section,
@@ -439,31 +487,21 @@ fn start_order(ps: &[ProcessSection]) -> Result<Vec<usize>, String> {
     Ok(order)
 }
 
-/// Where bare binary names are looked for: the directory of the running
-/// executable, then PATH.
-pub fn exe_dirs() -> Vec<PathBuf> {
-    let mut dirs = Vec::new();
-    if let Some(d) = std::env::current_exe()
-        .ok()
-        .and_then(|e| e.parent().map(Path::to_path_buf))
-    {
-        // Test binaries live in target/<profile>/deps; the bins one level up.
-        if d.ends_with("deps") {
-            if let Some(up) = d.parent() {
-                dirs.push(up.to_path_buf());
-            }
-        }
-        dirs.push(d);
-    }
-    if let Some(path) = std::env::var_os("PATH") {
-        dirs.extend(std::env::split_paths(&path));
-    }
-    dirs
+/// The built-in stage called `name`.
+pub fn stage_kind(name: &str) -> Option<StageKind> {
+    StageKind::ALL.iter().copied().find(|s| s.name() == name)
 }
 
-fn resolve_binary(binary: &str, base: &Path, search: &[PathBuf]) -> Result<PathBuf, String> {
-    if binary.contains('/') {
-        let p = base.join(binary);
+/// Where bare program names are looked for: PATH.
+pub fn path_dirs() -> Vec<PathBuf> {
+    std::env::var_os("PATH")
+        .map(|p| std::env::split_paths(&p).collect())
+        .unwrap_or_default()
+}
+
+fn resolve_program(program: &str, base: &Path, search: &[PathBuf]) -> Result<PathBuf, String> {
+    if program.contains('/') {
+        let p = base.join(program);
         return if p.is_file() {
             Ok(p)
         } else {
@@ -471,7 +509,7 @@ fn resolve_binary(binary: &str, base: &Path, search: &[PathBuf]) -> Result<PathB
         };
     }
     for d in search {
-        let p = d.join(binary);
+        let p = d.join(program);
         if p.is_file() {
             return Ok(p);
         }
@@ -486,49 +524,17 @@ fn resolve_binary(binary: &str, base: &Path, search: &[PathBuf]) -> Result<PathB
 #[cfg(test)]
 mod tests {
     use super::*;
+    use hexacue_test_support::TempDir;
 
-    fn dirs_with_fakes() -> (tempfile_dir::Dir, Vec<PathBuf>) {
-        let d = tempfile_dir::Dir::new();
-        for b in [
-            "hexacue-input",
-            "hexacue-dynamics",
-            "hexacue-washout",
-            "hexacue-kinematics",
-            "hexacue-servo",
-        ] {
-            std::fs::write(d.path().join(b), "").expect("fake binary");
-        }
-        let v = vec![d.path().to_path_buf()];
-        (d, v)
-    }
-
-    /// A throw-away directory (no extra crate).
-    mod tempfile_dir {
-        use std::path::{Path, PathBuf};
-        pub struct Dir(PathBuf);
-        impl Dir {
-            pub fn new() -> Dir {
-                static N: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-                let n = N.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                let p = std::env::temp_dir()
-                    .join(format!("hexacue-launch-test-{}-{n}", std::process::id()));
-                std::fs::create_dir_all(&p).expect("temp dir");
-                Dir(p)
-            }
-            pub fn path(&self) -> &Path {
-                &self.0
-            }
-        }
-        impl Drop for Dir {
-            fn drop(&mut self) {
-                let _ = std::fs::remove_dir_all(&self.0);
-            }
-        }
+    /// A launch file: `[graph]` with prefix `a`, then `processes`.
+    fn file(processes: &str) -> String {
+        format!("[graph]\nprefix = \"a\"\n{processes}")
     }
 
     fn parse(text: &str) -> Result<Launch, LaunchError> {
-        let (_d, dirs) = dirs_with_fakes();
-        Launch::parse(text, "test.toml", Path::new("."), &dirs)
+        let d = TempDir::new("launch");
+        std::fs::write(d.path().join("my-washout"), "").expect("fake program");
+        Launch::parse(text, "test.toml", Path::new("."), &[d.path().to_path_buf()])
     }
 
     #[test]
@@ -544,42 +550,76 @@ mod tests {
             ["servo", "kinematics", "washout", "dynamics", "input"]
         );
         assert_eq!(l.graph.prefix, "hexacue");
+        assert!(l
+            .processes
+            .iter()
+            .all(|p| matches!(p.exe, Executable::Stage(_))));
+    }
+
+    #[test]
+    fn a_stage_or_a_program_but_not_both() {
+        let l = parse(&file("[[process]]\nname=\"w\"\nprogram=\"my-washout\"\n")).expect("program");
+        assert!(matches!(&l.processes[0].exe, Executable::Program(p) if p.ends_with("my-washout")));
+        let e = parse(&file(
+            "[[process]]\nname=\"w\"\nstage=\"washout\"\nprogram=\"my-washout\"\n",
+        ))
+        .expect_err("both");
+        assert!(e.to_string().contains("exactly one of"), "{e}");
+        let e = parse(&file("[[process]]\nname=\"w\"\n")).expect_err("neither");
+        assert!(e.to_string().contains("exactly one of"), "{e}");
+        let e = parse(&file("[[process]]\nname=\"w\"\nstage=\"wash\"\n")).expect_err("bad stage");
+        assert!(e.to_string().contains("process[0].stage"), "{e}");
     }
 
     #[test]
     fn unknown_keys_are_named() {
-        let e = parse("[graph]\nprefix = \"a\"\nbogus = 1\n[[process]]\nname=\"x\"\nbinary=\"hexacue-input\"\n").expect_err("must be refused");
+        let e =
+            parse("[graph]\nprefix = \"a\"\nbogus = 1\n[[process]]\nname=\"x\"\nstage=\"input\"\n")
+                .expect_err("must be refused");
         assert!(e.to_string().contains("bogus"), "{e}");
-        let e = parse("[graph]\nprefix = \"a\"\n[[process]]\nname=\"x\"\nbinary=\"hexacue-input\"\nrestart=\"sometimes\"\n").expect_err("must be refused");
+        let e = parse(&file(
+            "[[process]]\nname=\"x\"\nstage=\"input\"\nrestart=\"sometimes\"\n",
+        ))
+        .expect_err("must be refused");
         assert!(e.to_string().contains("sometimes"), "{e}");
     }
 
     #[test]
     fn cycles_are_reported_with_their_members() {
-        let text = "[graph]\nprefix = \"a\"\n\
-            [[process]]\nname=\"a\"\nbinary=\"hexacue-input\"\nstart_after=[\"b\"]\n\
-            [[process]]\nname=\"b\"\nbinary=\"hexacue-servo\"\nstart_after=[\"a\"]\n";
-        let e = parse(text).expect_err("must be refused");
+        let text = file(
+            "[[process]]\nname=\"a\"\nstage=\"input\"\nstart_after=[\"b\"]\n\
+             [[process]]\nname=\"b\"\nstage=\"servo\"\nstart_after=[\"a\"]\n",
+        );
+        let e = parse(&text).expect_err("must be refused");
         assert!(matches!(e, LaunchError::Cycle { .. }), "{e}");
         assert!(e.to_string().contains("a → b → a"), "{e}");
     }
 
     #[test]
-    fn missing_binaries_unknown_dependencies_and_bad_values_are_named() {
-        let e =
-            parse("[graph]\nprefix = \"a\"\n[[process]]\nname=\"x\"\nbinary=\"no-such-binary\"\n")
-                .expect_err("must be refused");
-        assert!(matches!(e, LaunchError::MissingBinary { .. }), "{e}");
-        assert!(e.to_string().contains("no-such-binary"), "{e}");
-        let e = parse("[graph]\nprefix = \"a\"\n[[process]]\nname=\"x\"\nbinary=\"hexacue-input\"\nstart_after=[\"y\"]\n").expect_err("must be refused");
+    fn missing_programs_unknown_dependencies_and_bad_values_are_named() {
+        let e = parse(&file(
+            "[[process]]\nname=\"x\"\nprogram=\"no-such-program\"\n",
+        ))
+        .expect_err("must be refused");
+        assert!(matches!(e, LaunchError::MissingProgram { .. }), "{e}");
+        assert!(e.to_string().contains("no-such-program"), "{e}");
+        let e = parse(&file(
+            "[[process]]\nname=\"x\"\nstage=\"input\"\nstart_after=[\"y\"]\n",
+        ))
+        .expect_err("must be refused");
         assert!(e.to_string().contains("process[0].start_after"), "{e}");
-        let e = parse("[graph]\nprefix = \"a\"\n[[process]]\nname=\"x\"\nbinary=\"hexacue-input\"\nrt_priority=120\n").expect_err("must be refused");
+        let e = parse(&file(
+            "[[process]]\nname=\"x\"\nstage=\"input\"\nrt_priority=120\n",
+        ))
+        .expect_err("must be refused");
         assert!(e.to_string().contains("rt_priority"), "{e}");
-        let e =
-            parse("[graph]\nprefix = \"a b\"\n[[process]]\nname=\"x\"\nbinary=\"hexacue-input\"\n")
-                .expect_err("must be refused");
+        let e = parse("[graph]\nprefix = \"a b\"\n[[process]]\nname=\"x\"\nstage=\"input\"\n")
+            .expect_err("must be refused");
         assert!(e.to_string().contains("graph.prefix"), "{e}");
-        let e = parse("[graph]\nprefix = \"a\"\n[[process]]\nname=\"x\"\nbinary=\"hexacue-input\"\n[[process]]\nname=\"x\"\nbinary=\"hexacue-servo\"\n").expect_err("must be refused");
+        let e = parse(&file(
+            "[[process]]\nname=\"x\"\nstage=\"input\"\n[[process]]\nname=\"x\"\nstage=\"servo\"\n",
+        ))
+        .expect_err("must be refused");
         assert!(e.to_string().contains("process[1].name"), "{e}");
     }
 }

@@ -19,6 +19,7 @@ pub mod children;
 pub mod launch_file;
 pub mod monitor;
 pub mod summary;
+pub mod watch;
 
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -33,11 +34,13 @@ use hexacue_runtime::rt::{hold_cpu_dma_latency_zero, WarnOnce};
 use hexacue_runtime::signals::StopSignal;
 use hexacue_runtime::time::monotonic_ns;
 
-use crate::cli::{ConfigArgs, UsageError};
+use crate::cli::{GlobalArgs, NodeCommand};
 use children::{Common, Managed};
-use launch_file::Launch;
+use hexacue_common::UsageError;
+use launch_file::{Executable, Launch, ReadyWhen};
 use monitor::Monitor;
 use summary::{Percentiles, Summary};
+use watch::{Observation, Reason, Watch};
 
 /// `hexacue run` arguments.
 #[derive(Debug, Clone, Default, clap::Args)]
@@ -64,35 +67,12 @@ pub struct RunArgs {
     pub quiet: bool,
 }
 
-/// Why the run ended.
-#[derive(Debug, Clone, PartialEq, Eq)]
-enum Reason {
-    RideEnd,
-    Duration,
-    Signal,
-    AllExited,
-    Failure(String),
-}
-
-impl Reason {
-    fn name(&self) -> &'static str {
-        match self {
-            Reason::RideEnd => "ride-end",
-            Reason::Duration => "duration",
-            Reason::Signal => "signal",
-            Reason::AllExited => "all-exited",
-            Reason::Failure(_) => "failure",
-        }
-    }
-}
-
 const POLL: Duration = Duration::from_millis(20);
 
 /// Run `hexacue run`; `config` is the global `--config`/`--set`, passed to
 /// every process. Returns the exit code.
-pub fn run_command(args: RunArgs, config: &ConfigArgs) -> Result<i32> {
-    let launch =
-        Launch::load(args.launch_file.as_deref()).map_err(|e| UsageError(e.to_string()))?;
+pub fn run_command(args: RunArgs, config: &GlobalArgs) -> Result<i32> {
+    let launch = Launch::load(args.launch_file.as_deref())?;
     let prefix = args
         .prefix
         .clone()
@@ -106,8 +86,11 @@ pub fn run_command(args: RunArgs, config: &ConfigArgs) -> Result<i32> {
     for p in &launch.processes {
         let file = p.config.as_deref().or(config.config.as_deref());
         let sets: Vec<String> = config.sets.iter().chain(&p.section.sets).cloned().collect();
-        Config::load(file, &sets)
+        let cfg = Config::load(file, &sets)
             .with_context(|| format!("config of process `{}`", p.section.name))?;
+        if let Executable::Stage(stage) = p.exe {
+            check_stage_args(&p.section.name, stage, &p.section.args, &cfg)?;
+        }
     }
     let mut stop = StopSignal::install()?;
     iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Warn);
@@ -136,7 +119,7 @@ pub fn run_command(args: RunArgs, config: &ConfigArgs) -> Result<i32> {
     };
     let common = Common {
         prefix: prefix.clone(),
-        log: launch.graph.log.clone(),
+        log: config.log.clone(),
         mlockall: launch.graph.mlockall,
         config: config.config.clone(),
         sets: config.sets.clone(),
@@ -163,12 +146,12 @@ pub fn run_command(args: RunArgs, config: &ConfigArgs) -> Result<i32> {
         &mut stop,
         &launch,
     );
-    let end = match started {
+    let (end, restarts) = match started {
         Ok(()) => {
             if launch.graph.engage_on_start && !args.no_engage {
                 engage(&monitor);
             }
-            watch(
+            let (end, w) = watch(
                 &mut procs,
                 &common,
                 &mut warn,
@@ -177,9 +160,10 @@ pub fn run_command(args: RunArgs, config: &ConfigArgs) -> Result<i32> {
                 &launch,
                 &args,
                 &prefix,
-            )?
+            )?;
+            (end, (0..procs.len()).map(|i| w.restarts(i)).collect())
         }
-        Err(e) => Reason::Failure(format!("{e:#}")),
+        Err(e) => (Reason::Failure(format!("{e:#}")), vec![0; procs.len()]),
     };
     eprintln!(
         "hexacue: {}: parking the platform, then stopping the processes",
@@ -205,6 +189,7 @@ pub fn run_command(args: RunArgs, config: &ConfigArgs) -> Result<i32> {
     let summary = summarize(
         &mut monitor,
         &procs,
+        &restarts,
         &snapshot,
         &prefix,
         &launch,
@@ -235,6 +220,28 @@ pub fn run_command(args: RunArgs, config: &ConfigArgs) -> Result<i32> {
     }
 }
 
+/// Refuse a built-in stage's `args` that `hexacue node <stage>` would
+/// refuse, before anything starts (and an input scenario that does not load).
+fn check_stage_args(name: &str, stage: StageKind, args: &[String], cfg: &Config) -> Result<()> {
+    let node = NodeCommand::parse(stage, args).map_err(|e| {
+        let msg = e.to_string();
+        let first = msg
+            .lines()
+            .next()
+            .unwrap_or("")
+            .trim_start_matches("error: ");
+        UsageError(format!(
+            "process `{name}` (stage {}): args {args:?}: {first}",
+            stage.name()
+        ))
+    })?;
+    if let NodeCommand::Input(a) = node {
+        hexacue_input::node::driver_scenario(&a.scenario, cfg)
+            .with_context(|| format!("process `{name}`: --scenario {}", a.scenario))?;
+    }
+    Ok(())
+}
+
 fn start_all(
     procs: &mut [Managed],
     common: &Common,
@@ -247,7 +254,7 @@ fn start_all(
     for m in procs.iter_mut() {
         m.spawn(common, warn)?;
         let t0 = Instant::now();
-        loop {
+        while m.spec.section.ready == ReadyWhen::Status {
             monitor.poll()?;
             let ready = monitor
                 .status(m.name())
@@ -294,6 +301,8 @@ fn engage(monitor: &Monitor) {
     }
 }
 
+/// The watch loop: poll the statuses, reap exited processes, let
+/// [`Watch::step`] decide, restart what it says, show the live line.
 #[allow(clippy::too_many_arguments)]
 fn watch(
     procs: &mut [Managed],
@@ -304,31 +313,19 @@ fn watch(
     launch: &Launch,
     args: &RunArgs,
     prefix: &str,
-) -> Result<Reason> {
-    let t0 = Instant::now();
+) -> Result<(Reason, Watch)> {
+    let mut w = Watch::new(
+        &launch.processes,
+        Instant::now(),
+        args.duration.map(Duration::from_secs_f64),
+        launch.graph.stop_at_ride_end,
+    );
     let mut line = StatusLine::new(args.quiet);
+    let mut exited = Vec::new();
     loop {
         monitor.poll()?;
-        if stop.requested().is_some() {
-            line.clear();
-            return Ok(Reason::Signal);
-        }
-        if args
-            .duration
-            .is_some_and(|d| t0.elapsed().as_secs_f64() >= d)
-        {
-            line.clear();
-            return Ok(Reason::Duration);
-        }
-        let ride_done = monitor
-            .stage(StageKind::Input)
-            .is_some_and(|s| s.state == ProcessState::Finished.code());
-        if launch.graph.stop_at_ride_end && ride_done {
-            line.clear();
-            return Ok(Reason::RideEnd);
-        }
-        let now = Instant::now();
-        for m in procs.iter_mut() {
+        exited.clear();
+        for (i, m) in procs.iter_mut().enumerate() {
             if let Some(st) = m.reap() {
                 line.clear();
                 eprintln!(
@@ -339,35 +336,35 @@ fn watch(
                 if let Err(e) = cleanup_dead_nodes(prefix) {
                     tracing::warn!(error = %e, "cleanup after a death failed");
                 }
-                m.after_exit(&st, now);
-                if m.gave_up {
-                    return Ok(Reason::Failure(format!(
-                        "process `{}` exited {} times within {} s",
-                        m.name(),
-                        m.spec.section.max_restarts + 1,
-                        m.spec.section.restart_window_s
-                    )));
-                }
-            }
-            if m.restart_at.is_some_and(|t| t <= now) {
-                m.restart_at = None;
-                let _ = cleanup_dead_nodes(prefix);
-                m.spawn(common, warn)?;
-                m.restarts += 1;
-                line.clear();
-                eprintln!(
-                    "hexacue: restarted `{}` (restart {}, pid {})",
-                    m.name(),
-                    m.restarts,
-                    m.pid().unwrap_or(0)
-                );
+                exited.push((i, st.success()));
             }
         }
-        if procs.iter().all(|m| m.finished) {
+        let ride_done = monitor
+            .stage(StageKind::Input)
+            .is_some_and(|s| s.state == ProcessState::Finished.code());
+        let step = w.step(&Observation {
+            now: Instant::now(),
+            signal: stop.requested().is_some(),
+            ride_done,
+            exited: &exited,
+        });
+        for &i in &step.restart {
+            let m = &mut procs[i];
+            let _ = cleanup_dead_nodes(prefix);
+            m.spawn(common, warn)?;
             line.clear();
-            return Ok(Reason::AllExited);
+            eprintln!(
+                "hexacue: restarted `{}` (restart {}, pid {})",
+                m.name(),
+                w.restarts(i),
+                m.pid().unwrap_or(0)
+            );
         }
-        line.show(monitor, procs);
+        if let Some(end) = step.end {
+            line.clear();
+            return Ok((end, w));
+        }
+        line.show(monitor, &w);
         std::thread::sleep(POLL);
     }
 }
@@ -414,9 +411,11 @@ fn park(monitor: &mut Monitor, _stop: &mut StopSignal, procs: &[Managed], timeou
     );
 }
 
+#[allow(clippy::too_many_arguments)]
 fn summarize(
     monitor: &mut Monitor,
     procs: &[Managed],
+    restarts: &[u32],
     snapshot: &[Option<hexacue_common::wire::ProcessStatus>],
     prefix: &str,
     launch: &Launch,
@@ -426,7 +425,8 @@ fn summarize(
     let statuses: Vec<_> = procs
         .iter()
         .zip(snapshot)
-        .map(|(m, s)| (m.name().to_string(), *s, m.restarts, m.exits.clone()))
+        .zip(restarts)
+        .map(|((m, s), r)| (m.name().to_string(), *s, *r, m.exits.clone()))
         .collect();
     let (processes, links) = summary::processes_and_links(&statuses);
     let input_frames = monitor.input_frames();
@@ -455,7 +455,8 @@ fn summarize(
         supervisor: Summary::supervisor_from(kin.as_ref(), monitor.transitions.clone()),
         restarts: procs
             .iter()
-            .map(|m| (m.name().to_string(), m.restarts))
+            .zip(restarts)
+            .map(|(m, r)| (m.name().to_string(), *r))
             .collect(),
         rt_warnings,
     }
@@ -481,7 +482,7 @@ impl StatusLine {
         }
     }
 
-    fn show(&mut self, m: &Monitor, procs: &[Managed]) {
+    fn show(&mut self, m: &Monitor, w: &Watch) {
         let every = if self.tty {
             Duration::from_millis(250)
         } else {
@@ -516,7 +517,7 @@ impl StatusLine {
         let mut recent: Vec<u64> = m.latencies_ns[n.saturating_sub(500)..].to_vec();
         let p = Percentiles::of(&mut recent);
         let last = m.latencies_ns.last().map_or(0.0, |&v| v as f64 * 1e-6);
-        let restarts: u32 = procs.iter().map(|p| p.restarts).sum();
+        let restarts = w.total_restarts();
         let sup = m.supervisor_state().map_or("?", |s| s.name());
         let text = format!(
             "[{:7.1} s] supervisor {:<8} | {:5.1} fps | frames {} → {} | misses {} | latency {:.2} ms (p99 {:.2}) | restarts {}",

@@ -2,7 +2,9 @@
 
 use serde::Serialize;
 
-use hexacue_common::wire::{FaultCode, ProcessState, ProcessStatus, StageKind, SupervisorState};
+use hexacue_common::wire::{
+    ProcessState, ProcessStatus, StageKind, SupervisorFault, SupervisorState,
+};
 
 use super::monitor::Transition;
 
@@ -193,7 +195,7 @@ impl Summary {
             final_state: SupervisorState::from_code(k.supervisor_state)
                 .map_or("unknown", |s| s.name())
                 .into(),
-            fault: FaultCode::from_code(k.fault)
+            fault: SupervisorFault::from_code(k.fault)
                 .map_or("unknown", |f| f.name())
                 .into(),
             transitions,

@@ -4,7 +4,7 @@
 
 use std::io::Write;
 
-use super::chain::{FrameRecord, ServoRecord};
+use crate::chain::{FrameRecord, ServoRecord};
 
 /// A column: its header name and how to read it from a frame.
 pub type Column = (&'static str, fn(&FrameRecord) -> f64);
@@ -66,6 +66,16 @@ pub const COLUMNS: &[Column] = &[
     ("leg4_m", |r| r.legs_m[3]),
     ("leg5_m", |r| r.legs_m[4]),
     ("leg6_m", |r| r.legs_m[5]),
+    ("cmd1_m", |r| r.command.legs_m[0]),
+    ("cmd2_m", |r| r.command.legs_m[1]),
+    ("cmd3_m", |r| r.command.legs_m[2]),
+    ("cmd4_m", |r| r.command.legs_m[3]),
+    ("cmd5_m", |r| r.command.legs_m[4]),
+    ("cmd6_m", |r| r.command.legs_m[5]),
+    ("sup_state", |r| f64::from(r.command.state.code())),
+    ("motion_rejected", |r| {
+        f64::from(u8::from(r.motion_rejected))
+    }),
 ];
 
 /// A servo column: its header name and how to read it from the servo record.

@@ -1,6 +1,5 @@
 //! `hexacue sim`: the offline simulator.
 
-pub mod chain;
 pub mod csv_out;
 pub mod summary;
 
@@ -15,10 +14,10 @@ use hexacue_common::config::Config;
 use hexacue_common::constants::FRAME_PERIOD_S;
 use hexacue_input::Scenario;
 
-pub use chain::{Chain, FrameRecord};
+pub use crate::chain::{Chain, FrameRecord};
 pub use summary::Summary;
 
-use crate::cli::UsageError;
+use hexacue_common::UsageError;
 
 /// Washout mode selected on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -43,7 +42,8 @@ pub struct SimArgs {
     /// Simulated time, s (default: the scenario's own length).
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub duration: Option<f64>,
-    /// Leave the servo-drive emulator out (commanded motion only).
+    /// Leave the servo-drive emulator out (ideal drives: the platform is
+    /// where the supervisor commands it).
     #[arg(long)]
     pub no_servo: bool,
     /// Write one CSV row per frame to FILE.
@@ -143,6 +143,7 @@ pub fn run(cfg: &Config, args: &SimArgs) -> Result<i32> {
         w.finish().context("writing the CSV")?;
     }
     let wall = started.elapsed().as_secs_f64();
+    summary.finish(chain.supervisor(), chain.motion_rejected());
     let mode = format!("{:?}", cfg.washout.mode).to_lowercase();
     println!("scenario: {} (washout {mode})", chain.scenario().name());
     print!("{}", summary.report());

@@ -3,9 +3,11 @@
 use hexacue_common::config::Config;
 use hexacue_common::constants::FRAME_PERIOD_S;
 use hexacue_common::frames::POSE_AXES;
+use hexacue_common::wire::SupervisorState;
+use hexacue_kinematics::supervisor::Supervisor;
 use hexacue_kinematics::StewartPlatform;
 
-use super::chain::FrameRecord;
+use crate::chain::FrameRecord;
 
 /// Frames in which a commanded leg would have broken each limit.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -36,6 +38,24 @@ pub struct ServoSummary {
     pub not_enabled_frames: u64,
 }
 
+/// What the safety supervisor did over a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SupervisorSummary {
+    /// Frames in which its limit filter changed the washout's command.
+    pub interventions: u64,
+    /// Commands it rejected (non-finite or out of the leg range).
+    pub rejected: u64,
+    /// State transitions.
+    pub transitions: u64,
+    /// Frames spent in each state, by [`SupervisorState`] code − 1
+    /// (parked, engaging, running, hold, parking, fault).
+    pub frames_in: [u64; 6],
+    /// State at the end of the run.
+    pub final_state: u32,
+    /// Frames of vehicle motion the plausibility guard replaced.
+    pub motion_rejected: u64,
+}
+
 /// Peaks and counts accumulated over the frames of a run.
 #[derive(Debug, Clone)]
 pub struct Summary {
@@ -52,8 +72,14 @@ pub struct Summary {
     pub peak_leg_velocity_mps: f64,
     /// Peak commanded leg acceleration, m/s².
     pub peak_leg_acceleration_mps2: f64,
-    /// Frames in which a limit would have been exceeded.
+    /// Frames in which the washout's command would have exceeded a limit
+    /// (before the supervisor).
     pub limits: LimitCounts,
+    /// Frames in which the leg command sent to the drives exceeded a limit
+    /// (after the supervisor: must stay 0).
+    pub sent_limits: LimitCounts,
+    /// What the supervisor did.
+    pub supervisor: SupervisorSummary,
     /// Servo figures (when the emulator ran).
     pub servo: Option<ServoSummary>,
     leg_min: f64,
@@ -61,6 +87,13 @@ pub struct Summary {
     leg_neutral: f64,
     v_max: f64,
     a_max: f64,
+    requested: LegTrack,
+    sent: LegTrack,
+}
+
+/// Finite differences of one leg-length stream, for the limit counts.
+#[derive(Debug, Clone, Copy, Default)]
+struct LegTrack {
     prev_legs: Option<[f64; 6]>,
     prev_vel: Option<[f64; 6]>,
 }
@@ -76,14 +109,16 @@ impl Summary {
             peak_leg_velocity_mps: 0.0,
             peak_leg_acceleration_mps2: 0.0,
             limits: LimitCounts::default(),
+            sent_limits: LimitCounts::default(),
+            supervisor: SupervisorSummary::default(),
             servo: None,
             leg_min: platform.leg_min_m(),
             leg_max: platform.leg_max_m(),
             leg_neutral: platform.neutral_leg_length_m(),
             v_max: cfg.graph.supervisor.leg_velocity_max_mps,
             a_max: cfg.graph.supervisor.leg_acceleration_max_mps2,
-            prev_legs: None,
-            prev_vel: None,
+            requested: LegTrack::default(),
+            sent: LegTrack::default(),
         }
     }
 
@@ -91,12 +126,10 @@ impl Summary {
     pub fn add(&mut self, r: &FrameRecord) {
         self.frames += 1;
         let pose = r.washout.pose.to_array();
-        let finite = pose.iter().chain(r.legs_m.iter()).all(|v| v.is_finite());
         for (i, &v) in pose.iter().enumerate() {
             self.pose_min[i] = self.pose_min[i].min(v);
             self.pose_max[i] = self.pose_max[i].max(v);
         }
-        let mut length = !finite;
         for (i, &l) in r.legs_m.iter().enumerate() {
             let room = if l >= self.leg_neutral {
                 self.leg_max - self.leg_neutral
@@ -107,30 +140,16 @@ impl Summary {
             if used > self.leg_use_pct[i] {
                 self.leg_use_pct[i] = used;
             }
-            length |= !(l >= self.leg_min && l <= self.leg_max);
         }
-        let (mut velocity, mut acceleration) = (false, false);
-        if let Some(prev) = self.prev_legs {
-            let vel: [f64; 6] = std::array::from_fn(|i| (r.legs_m[i] - prev[i]) / FRAME_PERIOD_S);
-            for v in vel {
-                self.peak_leg_velocity_mps = self.peak_leg_velocity_mps.max(v.abs());
-                // NaN counts as a violation.
-                velocity |= v.is_nan() || v.abs() > self.v_max;
-            }
-            if let Some(pv) = self.prev_vel {
-                for i in 0..6 {
-                    let a = (vel[i] - pv[i]) / FRAME_PERIOD_S;
-                    self.peak_leg_acceleration_mps2 = self.peak_leg_acceleration_mps2.max(a.abs());
-                    acceleration |= a.is_nan() || a.abs() > self.a_max;
-                }
-            }
-            self.prev_vel = Some(vel);
+        let pose_finite = pose.iter().all(|v| v.is_finite());
+        let (v_peak, a_peak) = self.count(r.legs_m, pose_finite, false);
+        self.peak_leg_velocity_mps = self.peak_leg_velocity_mps.max(v_peak);
+        self.peak_leg_acceleration_mps2 = self.peak_leg_acceleration_mps2.max(a_peak);
+        self.count(r.command.legs_m, true, true);
+        let code = r.command.state.code() as usize;
+        if let Some(n) = self.supervisor.frames_in.get_mut(code.wrapping_sub(1)) {
+            *n += 1;
         }
-        self.prev_legs = Some(r.legs_m);
-        self.limits.length += u64::from(length);
-        self.limits.velocity += u64::from(velocity);
-        self.limits.acceleration += u64::from(acceleration);
-        self.limits.any += u64::from(length || velocity || acceleration);
 
         if let Some(s) = &r.servo {
             let sum = self.servo.get_or_insert_with(ServoSummary::default);
@@ -140,13 +159,70 @@ impl Summary {
                     sum.max_following_error_m.max(fb.following_error_m[i].abs());
                 sum.max_command_error_m = sum
                     .max_command_error_m
-                    .max((fb.actual_leg_m[i] - r.legs_m[i]).abs());
+                    .max((fb.actual_leg_m[i] - r.command.legs_m[i]).abs());
                 sum.max_iq_a = sum.max_iq_a.max(fb.iq_a[i].abs());
             }
             sum.fault_frames += u64::from(fb.fault_code.iter().any(|&c| c != 0));
             // 4 = operation enabled (CiA 402 state code).
             sum.not_enabled_frames += u64::from(s.state.iter().any(|&c| c != 4));
         }
+    }
+
+    /// Count the limits `legs` breaks this frame (the washout's request, or
+    /// with `sent` what went to the drives); returns the peak |velocity|
+    /// and |acceleration| of the frame.
+    fn count(&mut self, legs: [f64; 6], finite: bool, sent: bool) -> (f64, f64) {
+        // A rate clamped to its limit may come out a rounding error above
+        // it in a finite difference: that is not a violation.
+        const ROUNDING: f64 = 1.0 + 1e-9;
+        let (lo, hi) = (self.leg_min, self.leg_max);
+        let (v_max, a_max) = (self.v_max * ROUNDING, self.a_max * ROUNDING);
+        let track = if sent {
+            &mut self.sent
+        } else {
+            &mut self.requested
+        };
+        let length = !finite || legs.iter().any(|&l| !(l >= lo && l <= hi));
+        let (mut velocity, mut acceleration) = (false, false);
+        let (mut v_peak, mut a_peak) = (0.0f64, 0.0f64);
+        if let Some(prev) = track.prev_legs {
+            let vel: [f64; 6] = std::array::from_fn(|i| (legs[i] - prev[i]) / FRAME_PERIOD_S);
+            for v in vel {
+                v_peak = v_peak.max(v.abs());
+                // NaN counts as a violation.
+                velocity |= v.is_nan() || v.abs() > v_max;
+            }
+            if let Some(pv) = track.prev_vel {
+                for i in 0..6 {
+                    let a = (vel[i] - pv[i]) / FRAME_PERIOD_S;
+                    a_peak = a_peak.max(a.abs());
+                    acceleration |= a.is_nan() || a.abs() > a_max;
+                }
+            }
+            track.prev_vel = Some(vel);
+        }
+        track.prev_legs = Some(legs);
+        let c = if sent {
+            &mut self.sent_limits
+        } else {
+            &mut self.limits
+        };
+        c.length += u64::from(length);
+        c.velocity += u64::from(velocity);
+        c.acceleration += u64::from(acceleration);
+        c.any += u64::from(length || velocity || acceleration);
+        (v_peak, a_peak)
+    }
+
+    /// Take the supervisor's counters and the guard's rejections at the end
+    /// of the run.
+    pub fn finish(&mut self, sup: &Supervisor, motion_rejected: u64) {
+        let s = &mut self.supervisor;
+        s.interventions = sup.interventions();
+        s.rejected = sup.rejected();
+        s.transitions = sup.transitions();
+        s.final_state = sup.state().code();
+        s.motion_rejected = motion_rejected;
     }
 
     /// Highest leg use over all legs, %.
@@ -187,9 +263,36 @@ impl Summary {
             self.peak_leg_velocity_mps, self.v_max, self.peak_leg_acceleration_mps2, self.a_max
         ));
         s.push_str(&format!(
-            "frames with a limit exceeded: {} (length {}, velocity {}, acceleration {})\n",
+            "frames with a limit exceeded by the washout's command: {} (length {}, velocity {}, acceleration {})\n",
             self.limits.any, self.limits.length, self.limits.velocity, self.limits.acceleration
         ));
+        let sup = &self.supervisor;
+        let state = |code: u32| SupervisorState::from_code(code).map_or("?", |s| s.name());
+        let states: Vec<String> = sup
+            .frames_in
+            .iter()
+            .enumerate()
+            .filter(|(_, &n)| n > 0)
+            .map(|(i, n)| format!("{} {n}", state(i as u32 + 1)))
+            .collect();
+        s.push_str(&format!(
+            "supervisor: {} interventions, {} rejected, {} transitions, ended {}; frames per state: {}\n",
+            sup.interventions,
+            sup.rejected,
+            sup.transitions,
+            state(sup.final_state),
+            states.join(", ")
+        ));
+        s.push_str(&format!(
+            "frames with a limit exceeded by the leg command sent to the drives: {}\n",
+            self.sent_limits.any
+        ));
+        if sup.motion_rejected > 0 {
+            s.push_str(&format!(
+                "implausible vehicle-motion frames replaced by the last good one: {}\n",
+                sup.motion_rejected
+            ));
+        }
         if let Some(v) = &self.servo {
             s.push_str(&format!(
                 "servo: max following error {:.3} mm, max |actual − command| {:.2} mm, max |iq| {:.2} A, fault frames {}, frames not enabled {}\n",

@@ -15,47 +15,7 @@ use hexacue_common::config::dynamics::{Bump, DynamicsConfig, GradePoint};
 use hexacue_common::constants::FRAME_PERIOD_S;
 use hexacue_common::wire::DriverInput;
 use hexacue_dynamics::{Bicycle, BicycleState};
-
-/// `(t_s, steer_rad, pedal_torque_nm, brake)` of processes/input's figure6.
-const FIGURE6: [(f64, f64, f64, f64); 18] = [
-    (0.0, 0.0, 0.0, 0.0),
-    (1.0, 0.0, 0.0, 0.0),
-    (2.0, 0.0, 18.0, 0.0),
-    (10.0, 0.0, 18.0, 0.0),
-    (12.0, 0.0, 6.0, 0.0),
-    (15.0, 0.0, 6.0, 0.0),
-    (17.0, 0.06, 6.0, 0.0),
-    (24.0, 0.06, 6.0, 0.0),
-    (26.0, 0.0, 6.0, 0.0),
-    (30.0, 0.0, 6.0, 0.0),
-    (32.0, -0.06, 6.0, 0.0),
-    (39.0, -0.06, 6.0, 0.0),
-    (41.0, 0.0, 6.0, 0.0),
-    (45.0, 0.0, 6.0, 0.0),
-    (46.0, 0.0, 0.0, 0.0),
-    (47.0, 0.0, 0.0, 0.4),
-    (55.0, 0.0, 0.0, 0.4),
-    (56.0, 0.0, 0.0, 0.0),
-];
-const FIGURE6_FRAMES: usize = 3000;
-
-fn figure6_input(t: f64) -> DriverInput {
-    let i = FIGURE6.partition_point(|k| k.0 <= t);
-    let (a, b) = (
-        FIGURE6[i.saturating_sub(1)],
-        FIGURE6[i.min(FIGURE6.len() - 1)],
-    );
-    let f = if b.0 > a.0 {
-        ((t - a.0) / (b.0 - a.0)).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    DriverInput {
-        steer_rad: a.1 + f * (b.1 - a.1),
-        pedal_torque_nm: a.2 + f * (b.2 - a.2),
-        brake: a.3 + f * (b.3 - a.3),
-    }
-}
+use hexacue_test_support::rides;
 
 fn cruising(cfg: &DynamicsConfig) -> Bicycle {
     let mut b = Bicycle::new(cfg).expect("valid config");
@@ -103,14 +63,12 @@ fn bench_step(c: &mut Criterion) {
     }
 
     // The figure6 inputs, precomputed so that only the step is timed.
-    let inputs: Vec<DriverInput> = (0..FIGURE6_FRAMES)
-        .map(|i| figure6_input(i as f64 * FRAME_PERIOD_S))
-        .collect();
+    let inputs: Vec<DriverInput> = rides::figure6_inputs(60.0);
     let mut bike = Bicycle::new(&level).expect("valid config");
     let mut frame = 0;
     c.bench_function("dynamics step 20 ms (figure6 ride average)", |b| {
         b.iter(|| {
-            if frame == FIGURE6_FRAMES {
+            if frame == inputs.len() {
                 frame = 0;
                 bike.reset();
             }

@@ -41,6 +41,7 @@ mod error;
 mod integrate;
 mod model;
 mod near;
+pub mod node;
 mod output;
 mod state;
 mod terrain;

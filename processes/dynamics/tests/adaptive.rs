@@ -6,48 +6,10 @@ use hexacue_common::config::dynamics::DynamicsConfig;
 use hexacue_common::constants::FRAME_PERIOD_S;
 use hexacue_common::wire::{DriverInput, VehicleMotion};
 use hexacue_dynamics::{Bicycle, BicycleState};
-
-/// `(t_s, steer_rad, pedal_torque_nm, brake)` of processes/input's figure6.
-const FIGURE6: [(f64, f64, f64, f64); 18] = [
-    (0.0, 0.0, 0.0, 0.0),
-    (1.0, 0.0, 0.0, 0.0),
-    (2.0, 0.0, 18.0, 0.0),
-    (10.0, 0.0, 18.0, 0.0),
-    (12.0, 0.0, 6.0, 0.0),
-    (15.0, 0.0, 6.0, 0.0),
-    (17.0, 0.06, 6.0, 0.0),
-    (24.0, 0.06, 6.0, 0.0),
-    (26.0, 0.0, 6.0, 0.0),
-    (30.0, 0.0, 6.0, 0.0),
-    (32.0, -0.06, 6.0, 0.0),
-    (39.0, -0.06, 6.0, 0.0),
-    (41.0, 0.0, 6.0, 0.0),
-    (45.0, 0.0, 6.0, 0.0),
-    (46.0, 0.0, 0.0, 0.0),
-    (47.0, 0.0, 0.0, 0.4),
-    (55.0, 0.0, 0.0, 0.4),
-    (56.0, 0.0, 0.0, 0.0),
-];
-
-fn keyframed(keys: &[(f64, f64, f64, f64)], t: f64) -> DriverInput {
-    let i = keys.partition_point(|k| k.0 <= t);
-    let (a, b) = (keys[i.saturating_sub(1)], keys[i.min(keys.len() - 1)]);
-    let f = if b.0 > a.0 {
-        ((t - a.0) / (b.0 - a.0)).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    DriverInput {
-        steer_rad: a.1 + f * (b.1 - a.1),
-        pedal_torque_nm: a.2 + f * (b.2 - a.2),
-        brake: a.3 + f * (b.3 - a.3),
-    }
-}
+use hexacue_test_support::rides;
 
 fn figure6() -> Vec<DriverInput> {
-    (0..3000)
-        .map(|i| keyframed(&FIGURE6, f64::from(i) * FRAME_PERIOD_S))
-        .collect()
+    rides::figure6_inputs(60.0)
 }
 
 /// Pull away from rest at full lock (45°) with a hard push, hold the lock
@@ -61,9 +23,7 @@ fn pull_away_at_full_lock() -> Vec<DriverInput> {
         (1.6, 0.8, 0.0, 1.0),
         (4.0, 0.8, 0.0, 1.0),
     ];
-    (0..200)
-        .map(|i| keyframed(&keys, f64::from(i) * FRAME_PERIOD_S))
-        .collect()
+    rides::keyframed(&keys, 200)
 }
 
 fn with_cap(max_substep_s: f64) -> DynamicsConfig {

@@ -1,38 +1,23 @@
-//! `Bicycle::step` must not allocate: a counting global allocator proves it
-//! (a separate test binary, so no other test shares the allocator).
+//! Nothing on the dynamics' per-frame path allocates: `Bicycle::step` over
+//! terrain and bad inputs, and one wake-up of the real process loop
+//! ([`DynamicsNode::frame`]) over iceoryx2, where iceoryx2's own one
+//! allocation per loaned sample is all there is.
 
-// A global allocator needs `unsafe impl`; it only forwards to `System`.
-#![allow(unsafe_code)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
+use hexacue_common::alloc::count_allocations;
 use hexacue_common::config::dynamics::{Bump, DynamicsConfig, GradePoint};
+use hexacue_common::config::Config;
 use hexacue_common::wire::DriverInput;
+use hexacue_dynamics::node::{DynamicsNode, NodeArgs};
 use hexacue_dynamics::{Bicycle, BicycleState};
-
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-// Forwards to the system allocator and counts the allocations.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+use hexacue_runtime::graph::Graph;
+use hexacue_runtime::ports::FramePublisher;
+use hexacue_runtime::process::ProcessArgs;
+use hexacue_runtime::time::monotonic_ns;
+use hexacue_test_support::{assert_allocator_counts, unique_prefix, Domain};
 
 #[test]
 fn step_does_not_allocate() {
+    assert_allocator_counts();
     let mut cfg = DynamicsConfig::default();
     cfg.terrain.grade_points = vec![
         GradePoint {
@@ -71,16 +56,54 @@ fn step_does_not_allocate() {
             brake: 1.0,
         },
     ];
-    // The counter works: a Box is seen.
-    let probe = ALLOCATIONS.load(Ordering::Relaxed);
-    std::hint::black_box(Box::new(1.0f64));
-    assert!(ALLOCATIONS.load(Ordering::Relaxed) > probe);
+    let (n, ()) = count_allocations(|| {
+        for i in 0..600 {
+            std::hint::black_box(bike.step(&inputs[i % 3], 0.02));
+        }
+        bike.reset();
+    });
+    assert_eq!(n, 0, "step allocated");
+}
 
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    for i in 0..600 {
-        std::hint::black_box(bike.step(&inputs[i % 3], 0.02));
+#[test]
+fn a_frame_of_the_process_loop_allocates_only_iceoryx2_loans() {
+    assert_allocator_counts();
+    let prefix = unique_prefix("dyn");
+    let _domain = Domain(prefix.clone());
+    let cfg = Config::default();
+    let g = Graph::join(&prefix, "upstream").expect("node");
+    let mut upstream =
+        FramePublisher::<DriverInput>::create(&g, cfg.graph.deadline_ns()).expect("publisher");
+    let args = NodeArgs {
+        process: ProcessArgs {
+            prefix: prefix.clone(),
+            ..ProcessArgs::default()
+        },
+    };
+    let mut node = DynamicsNode::new(cfg, &args).expect("dynamics node");
+    let input = DriverInput {
+        steer_rad: 0.05,
+        pedal_torque_nm: 10.0,
+        brake: 0.0,
+    };
+    let mut frame = |node: &mut DynamicsNode, seq: u64| {
+        upstream.publish(seq, monotonic_ns(), input).expect("send");
+        node.frame().expect("frame");
+    };
+    for seq in 0..20 {
+        frame(&mut node, seq);
     }
-    bike.reset();
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
-    assert_eq!(after - before, 0, "step allocated");
+    let sent = node.samples_sent();
+    let (allocations, ()) = count_allocations(|| {
+        for seq in 20..320 {
+            frame(&mut node, seq);
+        }
+    });
+    // Our publisher's loans are made on this thread too.
+    let loans = (node.samples_sent() - sent) + 300;
+    assert!(loans >= 600, "{loans} loans");
+    assert_eq!(
+        allocations, loans,
+        "allocations besides iceoryx2's one per loaned sample"
+    );
 }

@@ -7,6 +7,9 @@
 
 use hexacue_common::wire::DriverInput;
 
+use hexacue_common::config::plausibility::PlausibilityConfig;
+use hexacue_common::plausibility::{check_vectors, Implausible};
+
 use crate::scenario::{DriverKey, MotionKey, ScenarioError};
 
 const DRIVER_HEADER: [&str; 4] = ["t_s", "steer_rad", "pedal_torque_nm", "brake"];
@@ -18,7 +21,11 @@ pub(crate) enum Table {
     Motion(Vec<MotionKey>),
 }
 
-pub(crate) fn parse(text: &str, origin: &str) -> Result<Table, ScenarioError> {
+pub(crate) fn parse(
+    text: &str,
+    origin: &str,
+    bounds: &PlausibilityConfig,
+) -> Result<Table, ScenarioError> {
     let err = |line: usize, column: usize, message: String| ScenarioError::Csv {
         path: origin.to_string(),
         line,
@@ -119,6 +126,24 @@ pub(crate) fn parse(text: &str, origin: &str) -> Result<Table, ScenarioError> {
                 ));
             }
         }
+        if expected.len() == MOTION_HEADER.len() {
+            let f = [vals[1], vals[2], vals[3]];
+            let w = [vals[4], vals[5], vals[6]];
+            if let Err(e) = check_vectors(&f, &w, bounds) {
+                let column = match e {
+                    Implausible::TooLarge {
+                        what: "angular velocity",
+                        ..
+                    } => 5,
+                    _ => 2,
+                };
+                return Err(err(
+                    line,
+                    column,
+                    format!("implausible vehicle motion: {e}"),
+                ));
+            }
+        }
         last_t = vals[0];
         let mut rest = [0.0; 6];
         rest.copy_from_slice(&vals[1..7]);
@@ -158,7 +183,7 @@ mod tests {
     use crate::scenario::{Scenario, ScenarioError, ScenarioKind};
 
     fn err_at(text: &str) -> (usize, usize, String) {
-        match Scenario::from_csv_str(text, "f.csv") {
+        match Scenario::from_csv_str(text, "f.csv", &Default::default()) {
             Err(ScenarioError::Csv {
                 line,
                 column,
@@ -174,6 +199,7 @@ mod tests {
         let s = Scenario::from_csv_str(
             "# comment\nt_s,f_x,f_y,f_z,w_x,w_y,w_z\n0,0,0,9.8,0,0,0\n1,1,0,9.8,0,0,0.1\n",
             "m.csv",
+            &Default::default(),
         )
         .expect("parses");
         assert_eq!(s.kind(), ScenarioKind::Motion);
@@ -185,9 +211,20 @@ mod tests {
         let s = Scenario::from_csv_str(
             "\u{feff}t_s,steer_rad,pedal_torque_nm,brake\n0,0,1,0\n",
             "bom.csv",
+            &Default::default(),
         )
         .expect("parses");
         assert_eq!(s.kind(), ScenarioKind::Driver);
+    }
+
+    #[test]
+    fn implausible_motion_is_refused_at_its_line_and_column() {
+        let (line, column, message) =
+            err_at("t_s,f_x,f_y,f_z,w_x,w_y,w_z\n0,0,0,9.8,0,0,0\n1,1e9,0,9.8,0,0,0\n");
+        assert_eq!((line, column), (3, 2), "{message}");
+        assert!(message.contains("max_specific_force_mps2"), "{message}");
+        let (line, column, message) = err_at("t_s,f_x,f_y,f_z,w_x,w_y,w_z\n0,0,0,9.8,0,0,25\n");
+        assert_eq!((line, column), (2, 5), "{message}");
     }
 
     #[test]

@@ -17,6 +17,7 @@
 
 mod builtin;
 mod csv;
+pub mod node;
 mod scenario;
 
 pub use scenario::{Scenario, ScenarioError, ScenarioFrame, ScenarioKind, BUILTIN_NAMES};

@@ -1,4 +1,4 @@
-//! The input reader's loop: the graph's clock.
+//! The input process (`hexacue node input`): the graph's clock.
 //!
 //! Frame `k` is due at `start + k·20 ms` (`clock_nanosleep` with
 //! `TIMER_ABSTIME`); it samples the scenario at ride time `k·20 ms`, so the
@@ -11,96 +11,154 @@
 //! the last input and reports the `finished` state (the launcher then parks
 //! and stops the graph); `loop` starts the ride again.
 
-use clap::{Parser, ValueEnum};
+use clap::ValueEnum;
+use hexacue_common::config::Config;
 use hexacue_common::constants::{FRAME_PERIOD_NS, FRAME_PERIOD_S};
 use hexacue_common::wire::{DriverInput, ProcessState, StageKind};
-use hexacue_input::{Scenario, ScenarioFrame, ScenarioKind};
+use hexacue_common::UsageError;
 use hexacue_runtime::ports::FramePublisher;
-use hexacue_runtime::process::{start, ProcessArgs, UsageError};
+use hexacue_runtime::process::{start, ProcessArgs, Started};
 use hexacue_runtime::time::{monotonic_ns, FrameClock};
+use hexacue_runtime::RuntimeError;
 
-/// hexacue input reader: plays a scenario as driver input, one frame every
-/// 20 ms on an absolute clock.
-#[derive(Debug, Parser)]
-#[command(name = "hexacue-input", version)]
-struct Args {
+use crate::{Scenario, ScenarioFrame, ScenarioKind};
+
+/// Options of `hexacue node input`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct NodeArgs {
     /// Scenario: builtin:figure6 | a driver-input CSV file (vehicle-motion
     /// scenarios bypass the dynamics and run in `hexacue sim`).
     #[arg(long, default_value = "builtin:figure6", value_name = "SPEC")]
-    scenario: String,
+    pub scenario: String,
     /// What to do when the ride ends.
     #[arg(long, value_enum, default_value_t = AtEnd::Hold)]
-    at_end: AtEnd,
+    pub at_end: AtEnd,
     /// Stop after this many frames (0 = run until stopped).
     #[arg(long, default_value_t = 0, value_name = "N")]
-    frames: u64,
+    pub frames: u64,
+    /// Options every process takes.
     #[command(flatten)]
-    common: ProcessArgs,
+    pub process: ProcessArgs,
 }
 
 /// End-of-ride behaviour.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum AtEnd {
+pub enum AtEnd {
     /// Keep publishing the last input; report `finished`.
     Hold,
     /// Start the ride again.
     Loop,
 }
 
-pub fn run() -> anyhow::Result<()> {
-    let args = Args::parse();
-    let mut p = start(&args.common, StageKind::Input)?;
-    let scenario = Scenario::parse(&args.scenario, &p.cfg)?;
+/// The scenario of `spec`, refused unless it gives driver input (what the
+/// graph's input process feeds the dynamics).
+pub fn driver_scenario(spec: &str, cfg: &Config) -> anyhow::Result<Scenario> {
+    let scenario = Scenario::parse(spec, cfg)?;
     if scenario.kind() != ScenarioKind::Driver {
         return Err(UsageError(format!(
-            "scenario `{}` gives vehicle motion, not driver input: the graph's input reader feeds \
-             the bicycle dynamics, so use builtin:figure6 or a driver-input CSV (vehicle-motion \
-             scenarios run in `hexacue sim`)",
-            args.scenario
+            "scenario `{spec}` gives vehicle motion, not driver input: the graph's input process \
+             feeds the bicycle dynamics, so use builtin:figure6 or a driver-input CSV \
+             (vehicle-motion scenarios run in `hexacue sim`)"
         ))
         .into());
     }
-    let duration_s = scenario.duration_s();
-    let overrun_ns = (p.cfg.graph.overrun_threshold_ms * 1e6) as u64;
-    let mut publ = FramePublisher::<DriverInput>::create(&p.graph, p.cfg.graph.deadline_ns())?;
-    p.ready()?;
-    tracing::info!(scenario = %scenario.name(), duration_s, "input reader started");
-    let mut clock = FrameClock::new(monotonic_ns() + FRAME_PERIOD_NS, FRAME_PERIOD_NS);
-    let mut last = DriverInput::default();
-    while p.stop.requested().is_none() {
-        let tick = match clock.wait() {
+    Ok(scenario)
+}
+
+/// The input process: the scenario, the clock and the publisher.
+#[derive(Debug)]
+pub struct InputNode {
+    started: Started,
+    publ: FramePublisher<DriverInput>,
+    clock: FrameClock,
+    scenario: Scenario,
+    at_end: AtEnd,
+    duration_s: f64,
+    overrun_ns: u64,
+    last: DriverInput,
+    frames: u64,
+    done: bool,
+}
+
+impl InputNode {
+    /// Check the scenario, join the graph and open the port (the process is
+    /// then `ready`); the first frame is due one period later.
+    pub fn new(cfg: Config, args: &NodeArgs) -> anyhow::Result<Self> {
+        let scenario = driver_scenario(&args.scenario, &cfg)?;
+        let mut started = start(cfg, &args.process, StageKind::Input)?;
+        let publ =
+            FramePublisher::<DriverInput>::create(&started.graph, started.cfg.graph.deadline_ns())?;
+        started.ready()?;
+        tracing::info!(scenario = %scenario.name(), duration_s = scenario.duration_s(), "input started");
+        Ok(InputNode {
+            overrun_ns: (started.cfg.graph.overrun_threshold_ms * 1e6) as u64,
+            duration_s: scenario.duration_s(),
+            started,
+            publ,
+            clock: FrameClock::new(monotonic_ns() + FRAME_PERIOD_NS, FRAME_PERIOD_NS),
+            scenario,
+            at_end: args.at_end,
+            last: DriverInput::default(),
+            frames: args.frames,
+            done: false,
+        })
+    }
+
+    /// One tick: sleep until the next frame is due, sample, publish.
+    pub fn frame(&mut self) -> Result<(), RuntimeError> {
+        let tick = match self.clock.wait() {
             Ok(t) => t,
-            Err(nix::errno::Errno::EINTR) => continue,
-            Err(e) => return Err(anyhow::anyhow!("clock_nanosleep failed: {e}")),
+            // A signal woke the sleep early: the next call sleeps again.
+            Err(nix::errno::Errno::EINTR) => return Ok(()),
+            Err(e) => return Err(RuntimeError::os("clock_nanosleep", e)),
         };
         let ride_s = tick.frame as f64 * FRAME_PERIOD_S;
-        let (t_s, finished) = match args.at_end {
-            AtEnd::Loop => (ride_s % duration_s.max(FRAME_PERIOD_S), false),
-            AtEnd::Hold => (ride_s.min(duration_s), ride_s >= duration_s),
+        let (t_s, finished) = match self.at_end {
+            AtEnd::Loop => (ride_s % self.duration_s.max(FRAME_PERIOD_S), false),
+            AtEnd::Hold => (ride_s.min(self.duration_s), ride_s >= self.duration_s),
         };
-        if let ScenarioFrame::Driver(d) = scenario.sample(t_s) {
-            last = d;
+        if let ScenarioFrame::Driver(d) = self.scenario.sample(t_s) {
+            self.last = d;
         }
-        let published = publ.publish_origin(tick.frame, last)?;
-        let s = p.status.status_mut();
+        let published = self.publ.publish_origin(tick.frame, self.last)?;
+        let s = self.started.status.status_mut();
         s.frames_out += 1;
         s.frames_lost += tick.skipped;
-        if tick.late_ns > overrun_ns {
+        if tick.late_ns > self.overrun_ns {
             s.overruns += 1;
         }
-        s.late_notifies = publ.late_notifies();
+        s.late_notifies = self.publ.late_notifies();
         s.last_latency_ns = published.saturating_sub(tick.scheduled_ns);
         s.max_latency_ns = s.max_latency_ns.max(s.last_latency_ns);
-        p.status.set_state(if finished {
+        self.started.status.set_state(if finished {
             ProcessState::Finished
         } else {
             ProcessState::Running
         });
-        p.status.frame_done()?;
-        if args.frames > 0 && tick.frame + 1 >= args.frames {
-            break;
+        self.started.status.frame_done()?;
+        if self.frames > 0 && tick.frame + 1 >= self.frames {
+            self.done = true;
         }
+        Ok(())
     }
-    p.stopping();
-    Ok(())
+
+    /// Samples this process has loaned and sent so far (its data topic and
+    /// its status topic); iceoryx2 makes one allocation per loan.
+    pub fn samples_sent(&self) -> u64 {
+        self.publ.sent() + self.started.status.published()
+    }
+
+    /// Run until a termination request (or `--frames`).
+    pub fn run(mut self) -> anyhow::Result<()> {
+        while !self.done && !self.started.stop_requested() {
+            self.frame()?;
+        }
+        self.started.stopping();
+        Ok(())
+    }
+}
+
+/// `hexacue node input`.
+pub fn run(cfg: Config, args: &NodeArgs) -> anyhow::Result<()> {
+    InputNode::new(cfg, args)?.run()
 }

@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use hexacue_common::config::plausibility::PlausibilityConfig;
 use hexacue_common::config::sim::force_axis_index;
 use hexacue_common::config::Config;
 use hexacue_common::constants::GRAVITY_MPS2;
@@ -108,7 +109,7 @@ impl Scenario {
     pub fn parse(spec: &str, cfg: &Config) -> Result<Scenario, ScenarioError> {
         match spec.strip_prefix("builtin:") {
             Some(name) => Self::builtin(name, cfg),
-            None => Self::from_csv_file(Path::new(spec)),
+            None => Self::from_csv_file(Path::new(spec), &cfg.plausibility),
         }
     }
 
@@ -156,18 +157,27 @@ impl Scenario {
         }
     }
 
-    /// Read a CSV scenario (driver inputs or vehicle motion, told apart by the header).
-    pub fn from_csv_file(path: &Path) -> Result<Scenario, ScenarioError> {
+    /// Read a CSV scenario (driver inputs or vehicle motion, told apart by
+    /// the header); vehicle motion outside `bounds` is refused at its line
+    /// and column.
+    pub fn from_csv_file(
+        path: &Path,
+        bounds: &PlausibilityConfig,
+    ) -> Result<Scenario, ScenarioError> {
         let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
-        Self::from_csv_str(&text, &path.display().to_string())
+        Self::from_csv_str(&text, &path.display().to_string(), bounds)
     }
 
     /// Parse CSV text; `origin` names it in errors.
-    pub fn from_csv_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
-        let (source, duration_s) = match crate::csv::parse(text, origin)? {
+    pub fn from_csv_str(
+        text: &str,
+        origin: &str,
+        bounds: &PlausibilityConfig,
+    ) -> Result<Scenario, ScenarioError> {
+        let (source, duration_s) = match crate::csv::parse(text, origin, bounds)? {
             crate::csv::Table::Driver(keys) => {
                 let d = keys.last().map_or(0.0, |k| k.t_s);
                 (Source::Driver(keys), d)
@@ -358,7 +368,7 @@ mod tests {
     #[test]
     fn driver_interpolates_and_holds_ends() {
         let csv = "t_s,steer_rad,pedal_torque_nm,brake\n0,0,0,0\n2,0.2,10,0.5\n";
-        let s = Scenario::from_csv_str(csv, "mem").expect("parses");
+        let s = Scenario::from_csv_str(csv, "mem", &Default::default()).expect("parses");
         assert_eq!(s.kind(), ScenarioKind::Driver);
         let ScenarioFrame::Driver(d) = s.sample(1.0) else {
             panic!()

@@ -29,6 +29,7 @@ mod error;
 mod forward;
 mod geometry;
 mod inverse;
+pub mod node;
 pub mod supervisor;
 #[cfg(test)]
 mod test_support;

@@ -1,4 +1,5 @@
-//! The kinematics process's loop.
+//! The kinematics process (`hexacue node kinematics`): inverse kinematics,
+//! the safety supervisor and the server of the control service.
 //!
 //! Wakes on a fresh pose command, on the command link's deadline (upstream
 //! silent: the supervisor holds, then parks, at the frame rate of the
@@ -10,101 +11,115 @@
 //! is polled on every wake-up; its own deadline decides "feedback lost".
 
 use anyhow::Context;
-use clap::Parser;
+use hexacue_common::config::Config;
 use hexacue_common::constants::FRAME_PERIOD_NS;
 use hexacue_common::wire::{
     FrameHeader, LegCommand, PlatformCommand, ProcessState, ServoFeedback, StageKind, Topic,
 };
 use hexacue_common::Pose;
-use hexacue_kinematics::supervisor::{Supervisor, SupervisorInput};
-use hexacue_kinematics::StewartPlatform;
 use hexacue_runtime::control::ControlServer;
 use hexacue_runtime::deadline::LinkDeadline;
 use hexacue_runtime::ports::{FramePublisher, FrameSubscriber, Woken};
-use hexacue_runtime::process::{start, ProcessArgs};
+use hexacue_runtime::process::{start, ProcessArgs, Started};
 use hexacue_runtime::stage::FrameStats;
 use hexacue_runtime::time::monotonic_ns;
+use hexacue_runtime::RuntimeError;
 
-/// hexacue kinematics: inverse kinematics + safety supervisor between the
-/// washout and the servo drives; serves the control service.
-#[derive(Debug, Parser)]
-#[command(name = "hexacue-kinematics", version)]
-struct Args {
+use crate::supervisor::{Supervisor, SupervisorInput};
+use crate::StewartPlatform;
+
+/// Options of `hexacue node kinematics`.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct NodeArgs {
+    /// Options every process takes.
     #[command(flatten)]
-    common: ProcessArgs,
+    pub process: ProcessArgs,
 }
 
-fn pose(c: &PlatformCommand) -> Pose {
-    Pose {
-        x_m: c.x_m,
-        y_m: c.y_m,
-        z_m: c.z_m,
-        roll_rad: c.roll_rad,
-        pitch_rad: c.pitch_rad,
-        yaw_rad: c.yaw_rad,
+/// The kinematics process: the supervisor, its ports and the control server.
+#[derive(Debug)]
+pub struct KinematicsNode {
+    started: Started,
+    sup: Supervisor,
+    cmd_sub: FrameSubscriber<PlatformCommand>,
+    fb_sub: FrameSubscriber<ServoFeedback>,
+    legs_pub: FramePublisher<LegCommand>,
+    server: ControlServer,
+    cmd_link: LinkDeadline,
+    fb_link: LinkDeadline,
+    feedback_limit: u64,
+    stats: FrameStats,
+    last: FrameHeader,
+}
+
+impl KinematicsNode {
+    /// Join the graph and open the ports (the process is then `ready`).
+    pub fn new(cfg: Config, args: &NodeArgs) -> anyhow::Result<Self> {
+        let platform = StewartPlatform::new(&cfg.kinematics)
+            .context("building the platform from [kinematics]")?;
+        let sup = Supervisor::new(&cfg.graph, platform)?;
+        let started = start(cfg, &args.process, StageKind::Kinematics)?;
+        let g = &started.graph;
+        let deadline_ns = started.cfg.graph.deadline_ns();
+        let mut node = KinematicsNode {
+            cmd_sub: FrameSubscriber::create(g, deadline_ns)?,
+            fb_sub: FrameSubscriber::create_named(g, ServoFeedback::SERVICE, 0, 1, None)?,
+            legs_pub: FramePublisher::create(g, deadline_ns)?,
+            server: ControlServer::create(g)?,
+            cmd_link: LinkDeadline::new(deadline_ns, FRAME_PERIOD_NS),
+            fb_link: LinkDeadline::new(deadline_ns, FRAME_PERIOD_NS),
+            feedback_limit: u64::from(started.cfg.graph.feedback_misses_before_fault),
+            stats: FrameStats::default(),
+            last: FrameHeader::default(),
+            sup,
+            started,
+        };
+        node.started.status.status_mut().supervisor_state = node.sup.state().code();
+        node.started.ready()?;
+        Ok(node)
     }
-}
 
-pub fn run() -> anyhow::Result<()> {
-    let args = Args::parse();
-    let mut p = start(&args.common, StageKind::Kinematics)?;
-    let platform = StewartPlatform::new(&p.cfg.kinematics)
-        .context("building the platform from [kinematics]")?;
-    let mut sup = Supervisor::new(&p.cfg.graph, platform)?;
-    let deadline_ns = p.cfg.graph.deadline_ns();
-    let feedback_limit = u64::from(p.cfg.graph.feedback_misses_before_fault);
-    let mut cmd_sub = FrameSubscriber::<PlatformCommand>::create(&p.graph, deadline_ns)?;
-    let mut fb_sub = FrameSubscriber::<ServoFeedback>::create_named(
-        &p.graph,
-        ServoFeedback::SERVICE,
-        0,
-        1,
-        None,
-    )?;
-    let mut legs_pub = FramePublisher::<LegCommand>::create(&p.graph, deadline_ns)?;
-    let server = ControlServer::create(&p.graph)?;
-    let mut cmd_link = LinkDeadline::new(deadline_ns, FRAME_PERIOD_NS);
-    let mut fb_link = LinkDeadline::new(deadline_ns, FRAME_PERIOD_NS);
-    let mut stats = FrameStats::default();
-    let mut last = FrameHeader::default();
-    p.status.status_mut().supervisor_state = sup.state().code();
-    p.ready()?;
-    while p.stop.requested().is_none() {
+    /// One wake-up of the loop.
+    pub fn frame(&mut self) -> Result<(), RuntimeError> {
         let now = monotonic_ns();
-        let link_up = cmd_link.is_up();
-        let woken = cmd_sub.wait(Some(cmd_link.timeout_ns(now).unwrap_or(FRAME_PERIOD_NS)))?;
+        let link_up = self.cmd_link.is_up();
+        let woken = self.cmd_sub.wait(Some(
+            self.cmd_link.timeout_ns(now).unwrap_or(FRAME_PERIOD_NS),
+        ))?;
         let woke = monotonic_ns();
-        let cmd = cmd_sub.take_latest()?.filter(|f| f.fresh);
+        let cmd = self.cmd_sub.take_latest()?.filter(|f| f.fresh);
         if cmd.is_some() {
-            cmd_link.arrived(woke);
+            self.cmd_link.arrived(woke);
         }
-        let missed = cmd_link.poll(woke);
+        let missed = self.cmd_link.poll(woke);
         let idle_tick = !link_up && woken == Woken::Timeout;
-        let fb = fb_sub.take_latest()?;
+        let fb = self.fb_sub.take_latest()?;
         if fb.is_some() {
-            fb_link.arrived(woke);
+            self.fb_link.arrived(woke);
         }
-        fb_link.poll(woke);
-        server.serve(|c| match c {
+        self.fb_link.poll(woke);
+        let sup = &mut self.sup;
+        self.server.serve(|c| match c {
             Some(c) => sup.control(c),
             None => sup.response(false),
         })?;
         if cmd.is_none() && missed == 0 && !idle_tick {
-            continue; // a notification without a fresh frame, before the deadline
+            return Ok(()); // a notification without a fresh frame, before the deadline
         }
-        let command = cmd.map(|f| pose(&f.value));
-        let out = sup.check(&SupervisorInput {
+        let command = cmd.map(|f| Pose::from(f.value));
+        let out = self.sup.check(&SupervisorInput {
             command: command.as_ref(),
             missed: u32::try_from(missed).unwrap_or(u32::MAX),
             feedback: fb.as_ref().map(|f| &f.value),
-            feedback_lost: fb_link.is_up() && fb_link.consecutive() >= feedback_limit,
+            feedback_lost: self.fb_link.is_up()
+                && self.fb_link.consecutive() >= self.feedback_limit,
         });
         if let Some(f) = &cmd {
-            last = f.header;
+            self.last = f.header;
         }
-        let published = legs_pub.publish(
-            last.seq,
-            last.origin_time_ns,
+        let published = self.legs_pub.publish(
+            self.last.seq,
+            self.last.origin_time_ns,
             LegCommand {
                 leg_length_m: out.legs_m,
                 leg_velocity_mps: out.velocity_mps,
@@ -113,24 +128,43 @@ pub fn run() -> anyhow::Result<()> {
             },
         )?;
         if cmd.is_some() {
-            stats.published(&mut p, last.origin_time_ns, woke, published);
-            p.status.set_state(ProcessState::Running);
+            self.stats
+                .published(&mut self.started, self.last.origin_time_ns, woke, published);
+            self.started.status.set_state(ProcessState::Running);
         } else if missed > 0 {
-            p.status.set_state(ProcessState::Starved);
+            self.started.status.set_state(ProcessState::Starved);
         }
-        let s = p.status.status_mut();
-        s.frames_in = cmd_sub.received();
-        s.frames_lost = cmd_sub.lost();
-        s.deadline_misses = cmd_link.misses();
-        s.feedback_misses = fb_link.misses();
-        s.late_notifies = legs_pub.late_notifies();
-        s.supervisor_state = sup.state().code();
-        s.fault = sup.fault().code();
-        s.interventions = sup.interventions();
-        s.rejected = sup.rejected();
-        s.transitions = sup.transitions();
-        p.status.frame_done()?;
+        let s = self.started.status.status_mut();
+        s.frames_in = self.cmd_sub.received();
+        s.frames_lost = self.cmd_sub.lost();
+        s.deadline_misses = self.cmd_link.misses();
+        s.feedback_misses = self.fb_link.misses();
+        s.late_notifies = self.legs_pub.late_notifies();
+        s.supervisor_state = self.sup.state().code();
+        s.fault = self.sup.fault().code();
+        s.interventions = self.sup.interventions();
+        s.rejected = self.sup.rejected();
+        s.transitions = self.sup.transitions();
+        self.started.status.frame_done()
     }
-    p.stopping();
-    Ok(())
+
+    /// Samples this process has loaned and sent so far (its data topic and
+    /// its status topic); iceoryx2 makes one allocation per loan.
+    pub fn samples_sent(&self) -> u64 {
+        self.legs_pub.sent() + self.started.status.published()
+    }
+
+    /// Run until a termination request.
+    pub fn run(mut self) -> anyhow::Result<()> {
+        while !self.started.stop_requested() {
+            self.frame()?;
+        }
+        self.started.stopping();
+        Ok(())
+    }
+}
+
+/// `hexacue node kinematics`.
+pub fn run(cfg: Config, args: &NodeArgs) -> anyhow::Result<()> {
+    KinematicsNode::new(cfg, args)?.run()
 }

@@ -44,7 +44,7 @@ mod tests;
 use hexacue_common::config::graph::{GraphConfig, SupervisorConfig};
 use hexacue_common::constants::FRAME_PERIOD_S;
 use hexacue_common::wire::{
-    ControlCommand, ControlResponse, FaultCode, ServoFeedback, SupervisorState,
+    ControlCommand, ControlResponse, ServoFeedback, SupervisorFault, SupervisorState,
 };
 use hexacue_common::Pose;
 
@@ -106,7 +106,7 @@ pub struct Supervisor {
     park_legs: [f64; 6],
     filter: LegFilter,
     state: SupervisorState,
-    fault: FaultCode,
+    fault: SupervisorFault,
     engage_requested: bool,
     /// Accepted target and its previous value (for the reference velocity).
     target: Option<[f64; 6]>,
@@ -146,16 +146,7 @@ impl Supervisor {
                 max_m,
             });
         }
-        let pp = cfg.park_pose;
-        let park = Pose {
-            x_m: pp[0],
-            y_m: pp[1],
-            z_m: pp[2],
-            roll_rad: pp[3].to_radians(),
-            pitch_rad: pp[4].to_radians(),
-            yaw_rad: pp[5].to_radians(),
-        };
-        let park_legs = platform.inverse(&park);
+        let park_legs = platform.inverse(&cfg.park_pose.pose());
         if !legs_in(&park_legs, &hard) {
             return Err(SupervisorError::ParkUnreachable);
         }
@@ -167,7 +158,7 @@ impl Supervisor {
             hard,
             park_legs,
             state: SupervisorState::Parked,
-            fault: FaultCode::None,
+            fault: SupervisorFault::None,
             engage_requested: false,
             target: None,
             prev_target: None,
@@ -186,8 +177,8 @@ impl Supervisor {
         self.state
     }
 
-    /// Latched fault ([`FaultCode::None`] unless in fault).
-    pub fn fault(&self) -> FaultCode {
+    /// Latched fault ([`SupervisorFault::None`] unless in fault).
+    pub fn fault(&self) -> SupervisorFault {
         self.fault
     }
 
@@ -243,12 +234,12 @@ impl Supervisor {
                 true
             }
             ControlCommand::Estop => {
-                self.latch(FaultCode::Estop);
+                self.latch(SupervisorFault::Estop);
                 true
             }
             ControlCommand::Reset => {
                 if self.state == SupervisorState::Fault {
-                    self.fault = FaultCode::None;
+                    self.fault = SupervisorFault::None;
                     self.engage_requested = false;
                     self.go(SupervisorState::Parked);
                 }
@@ -280,7 +271,7 @@ impl Supervisor {
             self.watch_feedback(fb);
         }
         if input.feedback_lost && self.drives_expected() {
-            self.latch(FaultCode::FeedbackLost);
+            self.latch(SupervisorFault::FeedbackLost);
         }
         self.advance(fresh, input.feedback);
         let enable = self.drives_expected();
@@ -324,7 +315,7 @@ impl Supervisor {
     fn watch_feedback(&mut self, fb: &ServoFeedback) {
         let axis_fault = (0..6).any(|i| fb.fault_code[i] != 0 || fb.statusword[i] & SW_FAULT != 0);
         if axis_fault && self.state != SupervisorState::Fault {
-            self.latch(FaultCode::AxisFault);
+            self.latch(SupervisorFault::AxisFault);
             return;
         }
         let all_enabled = (0..6).all(|i| fb.statusword[i] & SW_OP_ENABLED_MASK == SW_OP_ENABLED);
@@ -333,7 +324,7 @@ impl Supervisor {
             !e.is_finite() || e.abs() > self.cfg.following_error_max_m
         });
         if following && all_enabled && self.drives_enabled && self.ramping_or_running() {
-            self.latch(FaultCode::FollowingError);
+            self.latch(SupervisorFault::FollowingError);
         }
     }
 
@@ -363,7 +354,7 @@ impl Supervisor {
                 if !self.drives_ready(fb) {
                     self.enabling_frames += 1;
                     if self.enabling_frames as f64 * FRAME_PERIOD_S > self.cfg.enable_timeout_s {
-                        self.latch(FaultCode::EnableTimeout);
+                        self.latch(SupervisorFault::EnableTimeout);
                     }
                     // Hold the actual position while the drives power up.
                     if let Some(fb) = fb {
@@ -518,7 +509,7 @@ impl Supervisor {
         )
     }
 
-    fn latch(&mut self, code: FaultCode) {
+    fn latch(&mut self, code: SupervisorFault) {
         self.fault = code;
         self.engage_requested = false;
         self.go(SupervisorState::Fault);

@@ -1,42 +1,20 @@
 //! `Supervisor::check` and `Supervisor::control` never touch the heap, in any
 //! state: a counting global allocator sees no allocation over a ride that
 //! engages, runs, holds, parks, faults and resets.
-#![allow(missing_docs)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
 use hexacue_common::config::Config;
-use hexacue_common::wire::{ControlCommand, ServoFeedback};
+use hexacue_common::wire::{ControlCommand, PlatformCommand, ServoFeedback};
 use hexacue_common::Pose;
+use hexacue_kinematics::node::{KinematicsNode, NodeArgs};
 use hexacue_kinematics::supervisor::{Supervisor, SupervisorInput};
 use hexacue_kinematics::StewartPlatform;
-
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-#[allow(unsafe_code)]
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        // SAFETY: forwarding the caller's layout to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: `ptr` was allocated by `System` with this layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(|c| c.get())
-}
+use hexacue_runtime::graph::Graph;
+use hexacue_runtime::ports::FramePublisher;
+use hexacue_runtime::process::ProcessArgs;
+use hexacue_runtime::time::monotonic_ns;
+use hexacue_test_support::{
+    assert_allocator_counts, count_allocations, thread_allocations, unique_prefix, Domain,
+};
 
 #[test]
 fn every_state_runs_without_allocating() {
@@ -48,7 +26,8 @@ fn every_state_runs_without_allocating() {
         actual_leg_m: [cfg.kinematics.neutral_leg_length_m(); 6],
         ..ServoFeedback::default()
     };
-    let before = allocations();
+    assert_allocator_counts();
+    let before = thread_allocations();
     let mut states = 0u32;
     for k in 0..3000u64 {
         match k {
@@ -85,7 +64,59 @@ fn every_state_runs_without_allocating() {
             fb.actual_leg_m = out.legs_m;
         }
     }
-    assert_eq!(allocations() - before, 0, "the supervisor allocated");
+    assert_eq!(thread_allocations() - before, 0, "the supervisor allocated");
     // parked, engaging, running, hold, parking, fault were all visited.
     assert_eq!(states, 0b111_1110, "states visited: {states:b}");
+}
+
+#[test]
+fn a_frame_of_the_process_loop_allocates_only_iceoryx2_loans() {
+    assert_allocator_counts();
+    let prefix = unique_prefix("kin");
+    let _domain = Domain(prefix.clone());
+    let cfg = Config::default();
+    let neutral = cfg.kinematics.neutral_leg_length_m();
+    let g = Graph::join(&prefix, "neighbours").expect("node");
+    let deadline = cfg.graph.deadline_ns();
+    let mut poses = FramePublisher::<PlatformCommand>::create(&g, deadline).expect("publisher");
+    let mut feedback = FramePublisher::<ServoFeedback>::create(&g, deadline).expect("publisher");
+    let args = NodeArgs {
+        process: ProcessArgs {
+            prefix: prefix.clone(),
+            ..ProcessArgs::default()
+        },
+    };
+    let mut node = KinematicsNode::new(cfg, &args).expect("kinematics node");
+    let fb = ServoFeedback {
+        actual_leg_m: [neutral; 6],
+        ..ServoFeedback::default()
+    };
+    let mut frame = |node: &mut KinematicsNode, seq: u64| {
+        let t = seq as f64 * 0.02;
+        let pose = Pose {
+            x_m: 0.03 * (0.5 * t).sin(),
+            ..Pose::NEUTRAL
+        };
+        let now = monotonic_ns();
+        poses
+            .publish(seq, now, PlatformCommand::from(pose))
+            .expect("send");
+        feedback.publish(seq, now, fb).expect("send");
+        node.frame().expect("frame");
+    };
+    for seq in 0..20 {
+        frame(&mut node, seq);
+    }
+    let sent = node.samples_sent();
+    let (allocations, ()) = count_allocations(|| {
+        for seq in 20..320 {
+            frame(&mut node, seq);
+        }
+    });
+    let loans = (node.samples_sent() - sent) + 2 * 300;
+    assert!(loans >= 900, "{loans} loans");
+    assert_eq!(
+        allocations, loans,
+        "allocations besides iceoryx2's one per loaned sample"
+    );
 }

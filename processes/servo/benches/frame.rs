@@ -1,5 +1,5 @@
 //! Cost of one 20 ms frame of the six-axis emulator (320 current-loop
-//! substeps, coupled load updated at 1 kHz), and of its parts.
+//! substeps, coupled load updated at 500 Hz), and of its parts.
 //!
 //! `cargo bench -p hexacue-servo -- --warm-up-time 1 --measurement-time 3`
 

@@ -11,7 +11,7 @@ use crate::control::{position_loop, CurrentLoop, SpeedLoop};
 use crate::dc_bus::DcBus;
 use crate::demand::Demand;
 use crate::drivetrain::{screw_force_n, stop_force_n, Brake};
-use crate::fault::{FaultCode, FaultReaction};
+use crate::fault::{DriveFault, FaultReaction};
 use crate::motor::Pmsm;
 use crate::params::{DriveParams, LegLimits};
 
@@ -51,7 +51,7 @@ pub struct ServoAxis {
     state: DriveState,
     mode: OperationMode,
     last_cw: u16,
-    fault: Option<FaultCode>,
+    fault: Option<DriveFault>,
     reaction: FaultReaction,
     demand: Demand,
     target_vel_mps: f64,
@@ -212,7 +212,7 @@ impl ServoAxis {
             w |= sw::FOLLOWING_COMMAND;
         }
         if self.following_error_m().abs() > self.p.hot.fe_limit_m
-            || self.fault == Some(FaultCode::FollowingError)
+            || self.fault == Some(DriveFault::FollowingError)
         {
             w |= sw::FOLLOWING_ERROR;
         }
@@ -318,7 +318,7 @@ impl ServoAxis {
             self.monitor(t_speed);
         } else if self.motor.magnitude_sq_a2() > self.p.hot.overcurrent_sq && self.torque_enabled()
         {
-            self.raise(FaultCode::Overcurrent);
+            self.raise(DriveFault::Overcurrent);
         }
         let torque_on = self.torque_enabled();
 
@@ -472,14 +472,14 @@ impl ServoAxis {
 
     fn fault_cause_cleared(&self) -> bool {
         match self.fault {
-            Some(FaultCode::DcBusUndervoltage | FaultCode::DcBusOvervoltage) => {
+            Some(DriveFault::DcBusUndervoltage | DriveFault::DcBusOvervoltage) => {
                 self.bus.in_range(&self.p.hot)
             }
             _ => true,
         }
     }
 
-    fn raise(&mut self, code: FaultCode) {
+    fn raise(&mut self, code: DriveFault) {
         if matches!(
             self.state,
             DriveState::FaultReactionActive | DriveState::Fault
@@ -499,7 +499,7 @@ impl ServoAxis {
                 // Start from the actual motion when the demand is no longer
                 // credible, else from the demand (smoother).
                 let from_actual =
-                    matches!(code, FaultCode::FollowingError | FaultCode::EndOfStroke);
+                    matches!(code, DriveFault::FollowingError | DriveFault::EndOfStroke);
                 let (x, v) = if from_actual {
                     (self.x_m, self.p.leg_speed_mps(self.w_meas))
                 } else {
@@ -519,15 +519,15 @@ impl ServoAxis {
         );
         let torque = self.torque_enabled();
         if self.bus.v > h.overvoltage_v {
-            self.raise(FaultCode::DcBusOvervoltage);
+            self.raise(DriveFault::DcBusOvervoltage);
         } else if powered && self.bus.v < h.undervoltage_v {
-            self.raise(FaultCode::DcBusUndervoltage);
+            self.raise(DriveFault::DcBusUndervoltage);
         }
         if torque && self.motor.magnitude_sq_a2() > h.overcurrent_sq {
-            self.raise(FaultCode::Overcurrent);
+            self.raise(DriveFault::Overcurrent);
         }
         if torque && self.i2t_a2s > h.i2t_budget {
-            self.raise(FaultCode::Overload);
+            self.raise(DriveFault::Overload);
         }
         let active = matches!(
             self.state,
@@ -538,14 +538,14 @@ impl ServoAxis {
             let v = self.p.leg_speed_mps(self.w_meas);
             let out = (self.x_m > hi && v > 0.0) || (self.x_m < lo && v < 0.0);
             if out {
-                self.raise(FaultCode::EndOfStroke);
+                self.raise(DriveFault::EndOfStroke);
             }
             if self.demand_active() && self.fe_m.abs() > h.fe_limit_m {
-                self.raise(FaultCode::FollowingError);
+                self.raise(DriveFault::FollowingError);
             }
         }
         if self.state == DriveState::OperationEnabled && self.since_setpoint_s > self.timeout_s {
-            self.raise(FaultCode::CommandTimeout);
+            self.raise(DriveFault::CommandTimeout);
         }
         // Ramps: brake once stopped (or after a generous time limit).
         if self.stopping() {
@@ -599,13 +599,13 @@ impl ServoAxis {
     }
 
     /// The latched fault, if any (cleared by a successful fault reset).
-    pub fn fault(&self) -> Option<FaultCode> {
+    pub fn fault(&self) -> Option<DriveFault> {
         self.fault
     }
 
     /// Fault reason code (CiA emergency code, 0 = none).
     pub fn fault_code(&self) -> u16 {
-        self.fault.map_or(0, FaultCode::code)
+        self.fault.map_or(0, DriveFault::code)
     }
 
     /// Actual leg length, m.

@@ -294,6 +294,33 @@ impl ServoDrives {
             .all(|a| a.state() == DriveState::OperationEnabled)
     }
 
+    /// Follow a leg command's enable request: enabling resets drives in
+    /// fault and walks every axis through the CiA 402 start-up to
+    /// "operation enabled"; disabling switches them off ("switch on
+    /// disabled"; a drive in fault stays there). A no-op when already there.
+    pub fn follow_enable(&mut self, enable: bool) {
+        let any = |d: &ServoDrives, f: fn(DriveState) -> bool| (0..6).any(|i| f(d.axis(i).state()));
+        if enable {
+            if self.all_enabled() {
+                return;
+            }
+            if any(self, |s| s == DriveState::Fault) {
+                self.reset_faults();
+            }
+            for cw in [
+                controlword::SHUTDOWN,
+                controlword::SWITCH_ON,
+                controlword::ENABLE_OPERATION,
+            ] {
+                self.set_controlword_all(cw);
+            }
+        } else if any(self, |s| {
+            s != DriveState::SwitchOnDisabled && s != DriveState::Fault
+        }) {
+            self.set_controlword_all(controlword::DISABLE_VOLTAGE);
+        }
+    }
+
     /// The coupled load model (pose, leg-space mass, static forces).
     pub fn load(&self) -> &CoupledLoad {
         &self.load

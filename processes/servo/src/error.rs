@@ -1,5 +1,5 @@
 //! Errors of the servo emulator's setup calls (the per-substep physics never
-//! fails: faults are drive states, see [`crate::FaultCode`]).
+//! fails: faults are drive states, see [`crate::DriveFault`]).
 
 use hexacue_common::config::ConfigError;
 

@@ -1,9 +1,9 @@
 //! Fault reasons, their CiA 301/402 emergency codes and how the drive reacts.
 
-/// Why an axis faulted. The `u16` code ([`FaultCode::code`]) is the CiA 301 /
+/// Why an axis faulted. The `u16` code ([`DriveFault::code`]) is the CiA 301 /
 /// CiA 402 emergency error code a real drive would report (object 0x603F).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum FaultCode {
+pub enum DriveFault {
     /// Instantaneous current above `servo.faults.overcurrent_a` (hardware
     /// trip).
     Overcurrent,
@@ -31,16 +31,16 @@ pub enum FaultReaction {
     Ramp(f64),
 }
 
-impl FaultCode {
+impl DriveFault {
     /// Every fault, for tables and tests.
-    pub const ALL: [FaultCode; 7] = [
-        FaultCode::Overcurrent,
-        FaultCode::Overload,
-        FaultCode::FollowingError,
-        FaultCode::EndOfStroke,
-        FaultCode::DcBusUndervoltage,
-        FaultCode::DcBusOvervoltage,
-        FaultCode::CommandTimeout,
+    pub const ALL: [DriveFault; 7] = [
+        DriveFault::Overcurrent,
+        DriveFault::Overload,
+        DriveFault::FollowingError,
+        DriveFault::EndOfStroke,
+        DriveFault::DcBusUndervoltage,
+        DriveFault::DcBusOvervoltage,
+        DriveFault::CommandTimeout,
     ];
 
     /// Emergency error code (CiA 301 / CiA 402).
@@ -48,36 +48,36 @@ impl FaultCode {
         match self {
             // 0x2320 short circuit / earth leakage (output side): the
             // hardware current trip.
-            FaultCode::Overcurrent => 0x2320,
+            DriveFault::Overcurrent => 0x2320,
             // 0x2310 continuous overcurrent.
-            FaultCode::Overload => 0x2310,
+            DriveFault::Overload => 0x2310,
             // 0x8611 positioning controller: following error.
-            FaultCode::FollowingError => 0x8611,
+            DriveFault::FollowingError => 0x8611,
             // 0x8612 positioning controller: reference limit.
-            FaultCode::EndOfStroke => 0x8612,
+            DriveFault::EndOfStroke => 0x8612,
             // 0x3220 DC link undervoltage, 0x3210 DC link overvoltage.
-            FaultCode::DcBusUndervoltage => 0x3220,
-            FaultCode::DcBusOvervoltage => 0x3210,
+            DriveFault::DcBusUndervoltage => 0x3220,
+            DriveFault::DcBusOvervoltage => 0x3210,
             // 0x8130 life guard / heartbeat error (communication timeout).
-            FaultCode::CommandTimeout => 0x8130,
+            DriveFault::CommandTimeout => 0x8130,
         }
     }
 
     /// The fault with emergency code `code`, if any.
-    pub fn from_code(code: u16) -> Option<FaultCode> {
-        FaultCode::ALL.into_iter().find(|f| f.code() == code)
+    pub fn from_code(code: u16) -> Option<DriveFault> {
+        DriveFault::ALL.into_iter().find(|f| f.code() == code)
     }
 
     /// Short name for logs and CSV.
     pub const fn name(self) -> &'static str {
         match self {
-            FaultCode::Overcurrent => "overcurrent",
-            FaultCode::Overload => "overload_i2t",
-            FaultCode::FollowingError => "following_error",
-            FaultCode::EndOfStroke => "end_of_stroke",
-            FaultCode::DcBusUndervoltage => "dc_bus_undervoltage",
-            FaultCode::DcBusOvervoltage => "dc_bus_overvoltage",
-            FaultCode::CommandTimeout => "command_timeout",
+            DriveFault::Overcurrent => "overcurrent",
+            DriveFault::Overload => "overload_i2t",
+            DriveFault::FollowingError => "following_error",
+            DriveFault::EndOfStroke => "end_of_stroke",
+            DriveFault::DcBusUndervoltage => "dc_bus_undervoltage",
+            DriveFault::DcBusOvervoltage => "dc_bus_overvoltage",
+            DriveFault::CommandTimeout => "command_timeout",
         }
     }
 
@@ -85,12 +85,12 @@ impl FaultCode {
     pub fn reaction(self, quick_stop_decel: f64, fault_decel: f64) -> FaultReaction {
         match self {
             // The power stage cannot be trusted: off and brake.
-            FaultCode::Overcurrent | FaultCode::DcBusUndervoltage | FaultCode::DcBusOvervoltage => {
-                FaultReaction::PowerOff
-            }
+            DriveFault::Overcurrent
+            | DriveFault::DcBusUndervoltage
+            | DriveFault::DcBusOvervoltage => FaultReaction::PowerOff,
             // The master stopped talking: the configured quick stop.
-            FaultCode::CommandTimeout => FaultReaction::Ramp(quick_stop_decel),
-            FaultCode::Overload | FaultCode::FollowingError | FaultCode::EndOfStroke => {
+            DriveFault::CommandTimeout => FaultReaction::Ramp(quick_stop_decel),
+            DriveFault::Overload | DriveFault::FollowingError | DriveFault::EndOfStroke => {
                 FaultReaction::Ramp(fault_decel)
             }
         }
@@ -103,10 +103,10 @@ mod tests {
 
     #[test]
     fn codes_are_unique_and_round_trip() {
-        for f in FaultCode::ALL {
-            assert_eq!(FaultCode::from_code(f.code()), Some(f));
+        for f in DriveFault::ALL {
+            assert_eq!(DriveFault::from_code(f.code()), Some(f));
             assert_ne!(f.code(), 0);
         }
-        assert_eq!(FaultCode::from_code(0), None);
+        assert_eq!(DriveFault::from_code(0), None);
     }
 }

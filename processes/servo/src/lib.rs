@@ -74,11 +74,12 @@ mod error;
 pub mod fault;
 pub mod load;
 pub mod motor;
+pub mod node;
 pub mod params;
 
 pub use axis::{OperationMode, ServoAxis};
 pub use cia402::{controlword, DriveState};
 pub use drives::ServoDrives;
 pub use error::ServoError;
-pub use fault::FaultCode;
+pub use fault::DriveFault;
 pub use params::{DriveParams, LegLimits};

@@ -1,4 +1,4 @@
-//! The servo emulator's loop.
+//! The servo-emulator process (`hexacue node servo`).
 //!
 //! The physics runs in wall-clock time: every wake-up advances the drives by
 //! exactly the time elapsed since the previous one (62.5 µs substeps, the
@@ -11,129 +11,140 @@
 //! and disabled when it stops asking.
 
 use anyhow::Context;
-use clap::Parser;
+use hexacue_common::config::Config;
 use hexacue_common::constants::{FRAME_PERIOD_NS, FRAME_PERIOD_S};
 use hexacue_common::wire::{FrameHeader, LegCommand, ProcessState, ServoFeedback, StageKind};
-use hexacue_common::Pose;
 use hexacue_kinematics::StewartPlatform;
 use hexacue_runtime::deadline::LinkDeadline;
 use hexacue_runtime::ports::{FramePublisher, FrameSubscriber};
-use hexacue_runtime::process::{start, ProcessArgs};
+use hexacue_runtime::process::{start, ProcessArgs, Started};
 use hexacue_runtime::stage::FrameStats;
 use hexacue_runtime::time::monotonic_ns;
-use hexacue_servo::{controlword, DriveState, ServoDrives};
+use hexacue_runtime::RuntimeError;
 
-/// hexacue servo emulator: six emulated servo drives carrying the platform.
-#[derive(Debug, Parser)]
-#[command(name = "hexacue-servo", version)]
-struct Args {
+use crate::{controlword, ServoDrives};
+
+/// Options of `hexacue node servo`.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct NodeArgs {
+    /// Options every process takes.
     #[command(flatten)]
-    common: ProcessArgs,
+    pub process: ProcessArgs,
 }
 
 /// Longest physics step taken at once after a stall, s.
 const MAX_ADVANCE_S: f64 = 0.5;
 
-fn park_legs(cfg: &hexacue_common::config::Config, rig: &StewartPlatform) -> [f64; 6] {
-    let pp = cfg.graph.supervisor.park_pose;
-    rig.inverse(&Pose {
-        x_m: pp[0],
-        y_m: pp[1],
-        z_m: pp[2],
-        roll_rad: pp[3].to_radians(),
-        pitch_rad: pp[4].to_radians(),
-        yaw_rad: pp[5].to_radians(),
-    })
+/// The servo-emulator process: the drives and their ports.
+#[derive(Debug)]
+pub struct ServoNode {
+    started: Started,
+    drives: ServoDrives,
+    sub: FrameSubscriber<LegCommand>,
+    publ: FramePublisher<ServoFeedback>,
+    link: LinkDeadline,
+    stats: FrameStats,
+    last: FrameHeader,
+    last_step: u64,
 }
 
-/// Follow the enable request of a leg command.
-fn apply_enable(drives: &mut ServoDrives, enable: bool) {
-    let any = |d: &ServoDrives, f: fn(DriveState) -> bool| (0..6).any(|i| f(d.axis(i).state()));
-    if enable {
-        if drives.all_enabled() {
-            return;
+impl ServoNode {
+    /// Power the drives up at the park pose (disabled), join the graph and
+    /// open the ports (the process is then `ready`).
+    pub fn new(cfg: Config, args: &NodeArgs) -> anyhow::Result<Self> {
+        let rig = StewartPlatform::new(&cfg.kinematics)
+            .context("building the platform from [kinematics]")?;
+        let park = rig.inverse(&cfg.graph.supervisor.park_pose.pose());
+        let mut drives = ServoDrives::new(&cfg.servo, rig, FRAME_PERIOD_S)?;
+        match drives.power_up(&park) {
+            Ok(()) => drives.set_controlword_all(controlword::DISABLE_VOLTAGE),
+            Err(e) => {
+                tracing::warn!(error = %e, "cannot start at the park pose; starting at neutral, disabled");
+                drives = ServoDrives::new(&cfg.servo, drives.platform().clone(), FRAME_PERIOD_S)?;
+            }
         }
-        if any(drives, |s| s == DriveState::Fault) {
-            drives.reset_faults();
-        }
-        for cw in [
-            controlword::SHUTDOWN,
-            controlword::SWITCH_ON,
-            controlword::ENABLE_OPERATION,
-        ] {
-            drives.set_controlword_all(cw);
-        }
-    } else if any(drives, |s| {
-        s != DriveState::SwitchOnDisabled && s != DriveState::Fault
-    }) {
-        drives.set_controlword_all(controlword::DISABLE_VOLTAGE);
+        let mut started = start(cfg, &args.process, StageKind::Servo)?;
+        let deadline_ns = started.cfg.graph.deadline_ns();
+        let sub = FrameSubscriber::create(&started.graph, deadline_ns)?;
+        let publ = FramePublisher::create(&started.graph, deadline_ns)?;
+        started.ready()?;
+        Ok(ServoNode {
+            started,
+            drives,
+            sub,
+            publ,
+            link: LinkDeadline::new(deadline_ns, FRAME_PERIOD_NS),
+            stats: FrameStats::default(),
+            last: FrameHeader::default(),
+            last_step: monotonic_ns(),
+        })
     }
-}
 
-pub fn run() -> anyhow::Result<()> {
-    let args = Args::parse();
-    let mut p = start(&args.common, StageKind::Servo)?;
-    let rig = StewartPlatform::new(&p.cfg.kinematics)
-        .context("building the platform from [kinematics]")?;
-    let park = park_legs(&p.cfg, &rig);
-    let mut drives = ServoDrives::new(&p.cfg.servo, rig, FRAME_PERIOD_S)?;
-    match drives.power_up(&park) {
-        Ok(()) => drives.set_controlword_all(controlword::DISABLE_VOLTAGE),
-        Err(e) => {
-            tracing::warn!(error = %e, "cannot start at the park pose; starting at neutral, disabled");
-            drives = ServoDrives::new(&p.cfg.servo, drives.platform().clone(), FRAME_PERIOD_S)?;
-        }
-    }
-    let deadline_ns = p.cfg.graph.deadline_ns();
-    let mut sub = FrameSubscriber::<LegCommand>::create(&p.graph, deadline_ns)?;
-    let mut publ = FramePublisher::<ServoFeedback>::create(&p.graph, deadline_ns)?;
-    let mut link = LinkDeadline::new(deadline_ns, FRAME_PERIOD_NS);
-    let mut stats = FrameStats::default();
-    let mut last = FrameHeader::default();
-    let mut last_step = monotonic_ns();
-    p.ready()?;
-    while p.stop.requested().is_none() {
+    /// One wake-up of the loop.
+    pub fn frame(&mut self) -> Result<(), RuntimeError> {
         let now = monotonic_ns();
-        let timeout = link
+        let timeout = self
+            .link
             .timeout_ns(now)
             .unwrap_or(FRAME_PERIOD_NS)
             .min(FRAME_PERIOD_NS);
-        sub.wait(Some(timeout))?;
+        self.sub.wait(Some(timeout))?;
         let woke = monotonic_ns();
-        let cmd = sub.take_latest()?;
+        let cmd = self.sub.take_latest()?;
         // Physics up to now with the previous setpoint, then the new one.
-        let elapsed_s = (woke.saturating_sub(last_step) as f64 * 1e-9).min(MAX_ADVANCE_S);
-        last_step = woke;
-        drives.advance(elapsed_s);
+        let elapsed_s = (woke.saturating_sub(self.last_step) as f64 * 1e-9).min(MAX_ADVANCE_S);
+        self.last_step = woke;
+        self.drives.advance(elapsed_s);
         if let Some(c) = &cmd {
             let enable = c.value.enable == 1;
-            apply_enable(&mut drives, enable);
+            self.drives.follow_enable(enable);
             if enable {
-                drives.set_setpoint(&c.value.leg_length_m);
+                self.drives.set_setpoint(&c.value.leg_length_m);
             }
             if c.fresh {
-                link.arrived(woke);
-                last = c.header;
+                self.link.arrived(woke);
+                self.last = c.header;
             }
         }
-        let feedback = drives.feedback();
-        let published = publ.publish(last.seq, last.origin_time_ns, feedback)?;
+        let feedback = self.drives.feedback();
+        let published = self
+            .publ
+            .publish(self.last.seq, self.last.origin_time_ns, feedback)?;
         if cmd.as_ref().is_some_and(|c| c.fresh) {
-            stats.published(&mut p, last.origin_time_ns, woke, published);
-            p.status.set_state(ProcessState::Running);
+            self.stats
+                .published(&mut self.started, self.last.origin_time_ns, woke, published);
+            self.started.status.set_state(ProcessState::Running);
         }
-        if link.poll(monotonic_ns()) > 0 {
-            p.status.set_state(ProcessState::Starved);
+        if self.link.poll(monotonic_ns()) > 0 {
+            self.started.status.set_state(ProcessState::Starved);
         }
-        let s = p.status.status_mut();
-        s.frames_in = sub.received();
-        s.frames_lost = sub.lost();
-        s.deadline_misses = link.misses();
-        s.late_notifies = publ.late_notifies();
-        s.frames_out = publ.sent();
+        let s = self.started.status.status_mut();
+        s.frames_in = self.sub.received();
+        s.frames_lost = self.sub.lost();
+        s.deadline_misses = self.link.misses();
+        s.late_notifies = self.publ.late_notifies();
+        s.frames_out = self.publ.sent();
         s.fault = u32::from(feedback.fault_code.iter().any(|&c| c != 0));
-        p.status.frame_done()?;
+        self.started.status.frame_done()
     }
-    p.stopping();
-    Ok(())
+
+    /// Samples this process has loaned and sent so far (its data topic and
+    /// its status topic); iceoryx2 makes one allocation per loan.
+    pub fn samples_sent(&self) -> u64 {
+        self.publ.sent() + self.started.status.published()
+    }
+
+    /// Run until a termination request.
+    pub fn run(mut self) -> anyhow::Result<()> {
+        while !self.started.stop_requested() {
+            self.frame()?;
+        }
+        self.started.stopping();
+        Ok(())
+    }
+}
+
+/// `hexacue node servo`.
+pub fn run(cfg: Config, args: &NodeArgs) -> anyhow::Result<()> {
+    ServoNode::new(cfg, args)?.run()
 }

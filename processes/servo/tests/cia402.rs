@@ -1,13 +1,13 @@
 //! CiA 402 device control: the allowed transitions, the refused ones, the
 //! statusword, and what each state does with torque and brake.
 
-mod common;
+use crate::common;
 
 use hexacue_common::config::servo::ServoConfig;
 use hexacue_common::constants::FRAME_PERIOD_S;
 use hexacue_common::Pose;
 use hexacue_servo::controlword::*;
-use hexacue_servo::{DriveState, FaultCode, LegLimits, ServoAxis};
+use hexacue_servo::{DriveFault, DriveState, LegLimits, ServoAxis};
 
 use common::rig;
 
@@ -113,7 +113,7 @@ fn refused_transitions_leave_the_state_alone() {
     a.inject_current_spike_a(30.0);
     run(&mut a, 1);
     assert_eq!(a.state(), Fault);
-    assert_eq!(a.fault(), Some(FaultCode::Overcurrent));
+    assert_eq!(a.fault(), Some(DriveFault::Overcurrent));
     assert_eq!(a.statusword() & 0x4F, 0x08);
     for cw in [
         SHUTDOWN,
@@ -178,7 +178,7 @@ fn fault_reaction_ignores_the_controlword_until_it_is_done() {
         a.step_isolated(140.0, 338.0);
     }
     assert_eq!(a.state(), DriveState::Fault);
-    assert_eq!(a.fault(), Some(FaultCode::CommandTimeout));
+    assert_eq!(a.fault(), Some(DriveFault::CommandTimeout));
 }
 
 #[test]

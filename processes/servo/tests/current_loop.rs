@@ -1,7 +1,7 @@
 //! Current loop: closed-loop bandwidth within 20 % of design, bounded
 //! overshoot, decoupling at speed.
 
-mod common;
+use crate::common;
 
 use std::f64::consts::TAU;
 

@@ -1,12 +1,12 @@
 //! Faults: command timeout → quick stop → hold on the brake; overcurrent,
 //! I²t, following error, DC bus; per-axis reason codes; group stop; reset.
 
-mod common;
+use crate::common;
 
 use hexacue_common::config::servo::ServoConfig;
 use hexacue_common::constants::FRAME_PERIOD_S;
 use hexacue_common::Pose;
-use hexacue_servo::{DriveState, FaultCode, OperationMode, ServoDrives};
+use hexacue_servo::{DriveFault, DriveState, OperationMode, ServoDrives};
 
 use common::{drives_at_neutral, enabled_axis, hold};
 
@@ -55,7 +55,7 @@ fn command_timeout_quick_stops_within_the_deceleration_and_holds_on_the_brake() 
     // Trips in the n-th frame without a setpoint (index n − 1), all axes.
     for (i, ff) in fault_frame.iter().enumerate() {
         assert_eq!(*ff, Some(n - 1), "axis {i}");
-        assert_eq!(d.axis(i).fault(), Some(FaultCode::CommandTimeout));
+        assert_eq!(d.axis(i).fault(), Some(DriveFault::CommandTimeout));
         assert_eq!(d.feedback().fault_code[i], 0x8130);
         assert_eq!(d.axis(i).state(), DriveState::Fault);
         assert!(d.axis(i).brake_engaged());
@@ -117,7 +117,7 @@ fn overcurrent_trips_at_once_and_drops_onto_the_brake() {
     let (mut d, rig) = drives_at_neutral(&cfg, 10);
     d.axis_mut(3).inject_current_spike_a(20.0);
     let fb = d.step_frame(Some(&rig.inverse(&Pose::NEUTRAL)), FRAME_PERIOD_S);
-    assert_eq!(d.axis(3).fault(), Some(FaultCode::Overcurrent));
+    assert_eq!(d.axis(3).fault(), Some(DriveFault::Overcurrent));
     assert_eq!(fb.fault_code[3], 0x2320);
     assert_eq!(d.axis(3).state(), DriveState::Fault);
     assert!(d.axis(3).brake_engaged());
@@ -149,7 +149,7 @@ fn i2t_overload_trips_after_the_peak_time() {
         "I²t: peak current {i_max:.2} A tripped after {t:.3} s (rated {} s)",
         cfg.faults.i2t_peak_time_s
     );
-    assert_eq!(a.fault(), Some(FaultCode::Overload));
+    assert_eq!(a.fault(), Some(DriveFault::Overload));
     assert_eq!(a.fault_code(), 0x2310);
     // The current ramps up in ≈ 1 ms, so a hair later than 3 s.
     assert!((t - 3.0).abs() < 0.01, "{t}");
@@ -180,7 +180,7 @@ fn following_error_faults_when_the_axis_cannot_follow() {
         "following error: tripped at {:.2} mm below the demand",
         (0.67 - x_min) * 1e3
     );
-    assert_eq!(a.fault(), Some(FaultCode::FollowingError));
+    assert_eq!(a.fault(), Some(DriveFault::FollowingError));
     assert_eq!(a.fault_code(), 0x8611);
     assert!((0.67 - x_min) > cfg.faults.following_error_limit_m);
     assert!((0.67 - x_min) < cfg.faults.following_error_limit_m + 1e-3);
@@ -205,7 +205,7 @@ fn mains_loss_ends_in_undervoltage_and_reset_waits_for_the_bus() {
     for i in 0..6 {
         assert_eq!(
             d.axis(i).fault(),
-            Some(FaultCode::DcBusUndervoltage),
+            Some(DriveFault::DcBusUndervoltage),
             "axis {i}"
         );
         assert_eq!(d.feedback().fault_code[i], 0x3220);

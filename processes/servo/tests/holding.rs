@@ -1,7 +1,7 @@
 //! Holding still: steady q-currents against the analytic static load, the
 //! unequal currents of a tilted platform, and heave vs yaw.
 
-mod common;
+use crate::common;
 
 use std::f64::consts::{SQRT_2, TAU};
 

@@ -1,14 +1,14 @@
 //! Voltage saturation above the base speed; end stops reached only with the
 //! software limits disabled, and then the end-of-stroke fault.
 
-mod common;
+use crate::common;
 
 use std::f64::consts::{PI, SQRT_2};
 
 use hexacue_common::config::servo::ServoConfig;
 use hexacue_common::constants::FRAME_PERIOD_S;
 use hexacue_common::Pose;
-use hexacue_servo::{DriveState, FaultCode, OperationMode, ServoAxis};
+use hexacue_servo::{DriveFault, DriveState, OperationMode, ServoAxis};
 
 use common::{enabled_axis, rig};
 
@@ -136,7 +136,7 @@ fn without_software_limits_the_end_stop_is_hit_and_faults() {
             (stop - p_top) * 1e3,
             a.state().name()
         );
-        assert_eq!(a.fault(), Some(FaultCode::EndOfStroke));
+        assert_eq!(a.fault(), Some(DriveFault::EndOfStroke));
         assert_eq!(a.fault_code(), 0x8612);
         assert_eq!(a.state(), DriveState::Fault);
         assert!(a.brake_engaged());
@@ -186,7 +186,7 @@ fn coupled_rig_overrun_faults_only_without_software_limits() {
                 .all(|&l| l <= rig.leg_max_m() + 1e-4));
         } else {
             assert!(
-                fb.fault_code.contains(&FaultCode::EndOfStroke.code()),
+                fb.fault_code.contains(&DriveFault::EndOfStroke.code()),
                 "{:x?}",
                 fb.fault_code
             );

@@ -1,36 +1,23 @@
-//! The per-frame path allocates nothing: a counting global allocator around
-//! `step_frame`, `advance`, `set_setpoint` and `feedback` (one test in this
-//! binary, so no other test allocates meanwhile).
+//! The per-frame path allocates nothing: `step_frame`, `advance`,
+//! `set_setpoint` and `feedback` (counted per thread), and one wake-up of the
+//! real process loop ([`ServoNode::frame`]) over iceoryx2, where iceoryx2's
+//! own one allocation per loaned sample is all there is.
 
-mod common;
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use crate::common;
 
 use hexacue_common::config::servo::ServoConfig;
+use hexacue_common::config::Config;
 use hexacue_common::constants::FRAME_PERIOD_S;
+use hexacue_common::wire::LegCommand;
 use hexacue_common::Pose;
-
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator, only counting calls.
-#[allow(unsafe_code)]
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+use hexacue_runtime::graph::Graph;
+use hexacue_runtime::ports::FramePublisher;
+use hexacue_runtime::process::ProcessArgs;
+use hexacue_runtime::time::monotonic_ns;
+use hexacue_servo::node::{NodeArgs, ServoNode};
+use hexacue_test_support::{
+    assert_allocator_counts, count_allocations, thread_allocations, unique_prefix, Domain,
+};
 
 #[test]
 fn frames_do_not_allocate() {
@@ -46,7 +33,8 @@ fn frames_do_not_allocate() {
             })
         })
         .collect();
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    assert_allocator_counts();
+    let before = thread_allocations();
     for (k, sp) in setpoints.iter().enumerate() {
         if k % 7 == 3 {
             // Irregular use: a setpoint, then odd slices of time.
@@ -63,7 +51,51 @@ fn frames_do_not_allocate() {
     for _ in 0..10 {
         std::hint::black_box(d.step_frame(None, FRAME_PERIOD_S));
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = thread_allocations();
     assert!(!d.all_enabled(), "the timeout must have fired");
     assert_eq!(after - before, 0, "allocations on the per-frame path");
+}
+
+#[test]
+fn a_frame_of_the_process_loop_allocates_only_iceoryx2_loans() {
+    assert_allocator_counts();
+    let prefix = unique_prefix("srv");
+    let _domain = Domain(prefix.clone());
+    let cfg = Config::default();
+    let rig = common::rig();
+    let park = rig.inverse(&cfg.graph.supervisor.park_pose.pose());
+    let g = Graph::join(&prefix, "upstream").expect("node");
+    let mut legs =
+        FramePublisher::<LegCommand>::create(&g, cfg.graph.deadline_ns()).expect("publisher");
+    let args = NodeArgs {
+        process: ProcessArgs {
+            prefix: prefix.clone(),
+            ..ProcessArgs::default()
+        },
+    };
+    let mut node = ServoNode::new(cfg, &args).expect("servo node");
+    let mut frame = |node: &mut ServoNode, seq: u64| {
+        let cmd = LegCommand {
+            leg_length_m: park,
+            enable: 1,
+            ..LegCommand::default()
+        };
+        legs.publish(seq, monotonic_ns(), cmd).expect("send");
+        node.frame().expect("frame");
+    };
+    for seq in 0..20 {
+        frame(&mut node, seq);
+    }
+    let sent = node.samples_sent();
+    let (allocations, ()) = count_allocations(|| {
+        for seq in 20..320 {
+            frame(&mut node, seq);
+        }
+    });
+    let loans = (node.samples_sent() - sent) + 300;
+    assert!(loans >= 600, "{loans} loans");
+    assert_eq!(
+        allocations, loans,
+        "allocations besides iceoryx2's one per loaned sample"
+    );
 }

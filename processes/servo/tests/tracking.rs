@@ -1,44 +1,20 @@
-//! Tracking: the built-in `figure6` ride through the real chain (scenario →
-//! bicycle dynamics → washout → inverse kinematics), a harsher synthetic
-//! ride, and the accuracy of the 1 kHz load-mapping update.
+//! Tracking: a harsh synthetic ride and the accuracy of the 500 Hz
+//! load-mapping update. (The built-in figure6 ride through the whole chain
+//! is tracked in the stack's tests, tests/chain.rs.)
 //!
 //! Following error is measured as the drive reports it: the interpolated
 //! (and smoothed) position demand minus the actual leg length, CiA 402
 //! object 0x60F4.
 
-mod common;
+use crate::common;
 
 use std::f64::consts::TAU;
 
-use hexacue_common::config::{servo::ServoConfig, Config};
+use hexacue_common::config::servo::ServoConfig;
 use hexacue_common::constants::FRAME_PERIOD_S;
 use hexacue_common::Pose;
-use hexacue_dynamics::Bicycle;
-use hexacue_input::{Scenario, ScenarioFrame};
 use hexacue_kinematics::StewartPlatform;
 use hexacue_servo::ServoDrives;
-use hexacue_washout::Washout;
-
-/// The commanded poses of the built-in figure6 ride, one per frame, from
-/// the same stages `hexacue sim` chains.
-fn figure6_poses(cfg: &Config, rig: &StewartPlatform) -> Vec<Pose> {
-    let scenario = Scenario::parse("builtin:figure6", cfg).expect("figure6");
-    let mut bike = Bicycle::new(&cfg.dynamics).expect("bicycle");
-    let mut washout = Washout::new(&cfg.washout, rig.clone(), FRAME_PERIOD_S).expect("washout");
-    let frames = (scenario.duration_s() / FRAME_PERIOD_S).round() as usize;
-    (0..frames)
-        .map(|k| {
-            let t = k as f64 * FRAME_PERIOD_S;
-            let ScenarioFrame::Driver(d) = scenario.sample(t) else {
-                panic!("figure6 is a driver scenario")
-            };
-            let m = bike.step(&d, FRAME_PERIOD_S);
-            washout
-                .step(&m.specific_force_mps2, &m.angular_velocity_rad_s)
-                .pose
-        })
-        .collect()
-}
 
 /// A harsher ride than the washout produces (not from the chain): surge
 /// ±50 mm sweeping 0.3 → 1 → 0.3 Hz, sway ±30 mm at 0.4 Hz, heave ±10 mm at
@@ -137,47 +113,6 @@ fn report(name: &str, r: &Run) {
     println!(
         "{name}: peak |iq| {:.2} A, peak leg speed {:.3} m/s",
         r.max_iq_a, r.max_leg_speed_mps
-    );
-}
-
-#[test]
-fn figure6_ride_is_tracked_within_1mm() {
-    let cfg = Config::default();
-    let rig = common::rig();
-    let poses = figure6_poses(&cfg, &rig);
-    // The ride must actually move the platform for this to mean anything.
-    let span = |f: fn(&Pose) -> f64| {
-        let (lo, hi) = poses
-            .iter()
-            .map(f)
-            .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-        hi - lo
-    };
-    let (sx, sroll, spitch) = (span(|p| p.x_m), span(|p| p.roll_rad), span(|p| p.pitch_rad));
-    println!(
-        "figure6: commanded surge span {:.1} mm, roll span {:.2}°, pitch span {:.2}°",
-        sx * 1e3,
-        sroll.to_degrees(),
-        spitch.to_degrees()
-    );
-    assert!(
-        sx > 0.01 && sroll > 2f64.to_radians(),
-        "figure6 barely moves the platform"
-    );
-    let r = ride(&cfg.servo, &rig, &poses);
-    report("figure6", &r);
-    for (i, fe) in r.max_following_error_m.iter().enumerate() {
-        assert!(*fe < 1e-3, "axis {i}: following error {fe} m");
-    }
-    assert!(
-        r.max_pose_error.0 < 1e-3,
-        "translation {}",
-        r.max_pose_error.0
-    );
-    assert!(
-        r.max_pose_error.1 < 0.1f64.to_radians(),
-        "rotation {}",
-        r.max_pose_error.1
     );
 }
 

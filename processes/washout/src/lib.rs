@@ -49,6 +49,7 @@ mod euler;
 mod filters;
 mod fuzzy;
 mod margins;
+pub mod node;
 mod washout;
 
 pub use error::WashoutError;

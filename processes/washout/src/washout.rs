@@ -1,7 +1,9 @@
 //! [`Washout`]: the classical washout of §4 with the fuzzy tuner of §5.
 
+use hexacue_common::config::plausibility::PlausibilityConfig;
 use hexacue_common::config::washout::{WashoutConfig, WashoutMode};
 use hexacue_common::constants::GRAVITY_MPS2;
+use hexacue_common::plausibility::saturate;
 use hexacue_common::Pose;
 use hexacue_kinematics::StewartPlatform;
 use nalgebra::Vector3;
@@ -84,6 +86,8 @@ pub struct Washout {
     rot: [RateHighpass; 3],
     lfsf_lpf: [Lowpass1; 3],
     pose: Pose,
+    /// What the input is saturated to.
+    bounds: PlausibilityConfig,
 }
 
 impl Washout {
@@ -135,7 +139,15 @@ impl Washout {
             rot: Default::default(),
             lfsf_lpf: Default::default(),
             pose: Pose::NEUTRAL,
+            bounds: PlausibilityConfig::default(),
         })
+    }
+
+    /// Saturate the input to `bounds` (default: the built-in
+    /// `[plausibility]`).
+    pub fn with_input_bounds(mut self, bounds: PlausibilityConfig) -> Self {
+        self.bounds = bounds;
+        self
     }
 
     /// The mode this washout runs in.
@@ -163,12 +175,13 @@ impl Washout {
         angular_velocity_rad_s: &[f64; 3],
     ) -> WashoutOutput {
         let dt = self.dt;
+        // Whatever arrives is saturated to plausible motion first (a NaN
+        // would poison the filter states for good).
+        let (mut sf, mut w) = (*specific_force_mps2, *angular_velocity_rad_s);
+        saturate(&mut sf, &mut w, &self.bounds);
+        let angular_velocity_rad_s = &w;
         // Gravity is expected on z: the filters see f − (0, 0, g).
-        let f = [
-            specific_force_mps2[0],
-            specific_force_mps2[1],
-            specific_force_mps2[2] - GRAVITY_MPS2,
-        ];
+        let f = [sf[0], sf[1], sf[2] - GRAVITY_MPS2];
         // Fuzzy inputs: margins of the last commanded pose, LFSF.
         let m = self.pose_margins;
         let mut lfsf = [0.0; 3];

@@ -1,58 +1,37 @@
-//! `Washout::step` allocates nothing: a counting global allocator (this test
-//! binary only) sees no allocation across many frames in both modes.
+//! Nothing on the washout's per-frame path allocates: `Washout::step` in
+//! both modes, and one wake-up of the real process loop
+//! ([`WashoutNode::frame`]) over iceoryx2, where iceoryx2's own one
+//! allocation per loaned sample is all there is.
 
-// Implementing `GlobalAlloc` needs `unsafe impl`; it only forwards to the
-// system allocator.
-#![allow(unsafe_code)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
+use hexacue_common::alloc::count_allocations;
 use hexacue_common::config::kinematics::KinematicsConfig;
+use hexacue_common::config::Config;
 use hexacue_common::constants::{FRAME_PERIOD_S as DT, GRAVITY_MPS2 as G};
+use hexacue_common::wire::VehicleMotion;
 use hexacue_kinematics::StewartPlatform;
+use hexacue_runtime::graph::Graph;
+use hexacue_runtime::ports::FramePublisher;
+use hexacue_runtime::process::ProcessArgs;
+use hexacue_runtime::time::monotonic_ns;
+use hexacue_test_support::{assert_allocator_counts, unique_prefix, Domain};
+use hexacue_washout::node::{NodeArgs, WashoutNode};
 use hexacue_washout::{Washout, WashoutConfig, WashoutMode};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    /// Count only on the thread under test (the harness allocates too).
-    static TRACKING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+fn motion(k: u64) -> ([f64; 3], [f64; 3]) {
+    let t = k as f64 * DT;
+    (
+        [
+            2.0 * (0.5 * t).sin(),
+            1.5 * (0.3 * t).cos(),
+            G + 0.5 * (1.1 * t).sin(),
+        ],
+        [0.1 * (0.7 * t).sin(), 0.05, -0.2 * (0.2 * t).cos()],
+    )
 }
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if TRACKING.with(|t| t.get()) {
-            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        }
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: `ptr` came from `System.alloc` with this layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 fn step_does_not_allocate() {
-    // Positive control: the counter sees an allocation on this thread.
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    TRACKING.with(|t| t.set(true));
-    let v: Vec<u64> = Vec::with_capacity(16);
-    TRACKING.with(|t| t.set(false));
-    drop(std::hint::black_box(v));
-    assert_eq!(
-        ALLOCATIONS.load(Ordering::SeqCst) - before,
-        1,
-        "the counter counts"
-    );
-
+    assert_allocator_counts();
     for mode in [WashoutMode::Fixed, WashoutMode::Fuzzy] {
         let cfg = WashoutConfig {
             mode,
@@ -60,30 +39,62 @@ fn step_does_not_allocate() {
         };
         let rig = StewartPlatform::new(&KinematicsConfig::default()).expect("default rig");
         let mut w = Washout::new(&cfg, rig, DT).expect("valid config");
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
-        TRACKING.with(|t| t.set(true));
-        let mut sum = 0.0;
-        for k in 0..2000 {
-            let t = k as f64 * DT;
-            let o = w.step(
-                &[
-                    2.0 * (0.5 * t).sin(),
-                    1.5 * (0.3 * t).cos(),
-                    G + 0.5 * (1.1 * t).sin(),
-                ],
-                &[0.1 * (0.7 * t).sin(), 0.05, -0.2 * (0.2 * t).cos()],
-            );
-            sum += o.pose.x_m + o.tuning.w_hpf_d_rad_s[0];
-        }
-        w.reset();
-        TRACKING.with(|t| t.set(false));
-        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        let (n, sum) = count_allocations(|| {
+            let mut sum = 0.0;
+            for k in 0..2000 {
+                let (f, w_) = motion(k);
+                let o = w.step(&f, &w_);
+                sum += o.pose.x_m + o.tuning.w_hpf_d_rad_s[0];
+            }
+            w.reset();
+            sum
+        });
         assert!(sum.is_finite());
-        assert_eq!(
-            after - before,
-            0,
-            "{mode:?}: step allocated {} times",
-            after - before
-        );
+        assert_eq!(n, 0, "{mode:?}: step allocated {n} times");
     }
+}
+
+#[test]
+fn a_frame_of_the_process_loop_allocates_only_iceoryx2_loans() {
+    assert_allocator_counts();
+    let prefix = unique_prefix("wo");
+    let _domain = Domain(prefix.clone());
+    let cfg = Config::default();
+    let g = Graph::join(&prefix, "upstream").expect("node");
+    let mut upstream =
+        FramePublisher::<VehicleMotion>::create(&g, cfg.graph.deadline_ns()).expect("publisher");
+    let args = NodeArgs {
+        process: ProcessArgs {
+            prefix: prefix.clone(),
+            ..ProcessArgs::default()
+        },
+    };
+    let mut node = WashoutNode::new(cfg, &args).expect("washout node");
+    let mut frame = |node: &mut WashoutNode, seq: u64| {
+        let (f, w) = motion(seq);
+        // Every 50th frame is implausible: the guard's path is per-frame too.
+        let f = if seq % 50 == 7 { [f64::NAN; 3] } else { f };
+        let m = VehicleMotion {
+            specific_force_mps2: f,
+            angular_velocity_rad_s: w,
+            ..VehicleMotion::default()
+        };
+        upstream.publish(seq, monotonic_ns(), m).expect("send");
+        node.frame().expect("frame");
+    };
+    for seq in 0..20 {
+        frame(&mut node, seq);
+    }
+    let sent = node.samples_sent();
+    let (allocations, ()) = count_allocations(|| {
+        for seq in 20..320 {
+            frame(&mut node, seq);
+        }
+    });
+    let loans = (node.samples_sent() - sent) + 300;
+    assert!(loans >= 600, "{loans} loans");
+    assert_eq!(
+        allocations, loans,
+        "allocations besides iceoryx2's one per loaned sample"
+    );
 }

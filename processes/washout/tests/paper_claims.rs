@@ -5,7 +5,7 @@
 //! on the stack's own `builtin:sine` scenario; the figures are printed
 //! (`--nocapture`) for docs/washout.md.
 
-mod common;
+use crate::common;
 
 use common::leg_gap;
 use hexacue_common::config::kinematics::KinematicsConfig;

@@ -8,7 +8,7 @@
 // Per-field checks index parallel arrays (change, bound, name) by field.
 #![allow(clippy::needless_range_loop)]
 
-mod common;
+use crate::common;
 
 use common::{leg_gap, LegRates};
 use hexacue_common::config::Config;

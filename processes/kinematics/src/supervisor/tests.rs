@@ -5,7 +5,7 @@
 
 use hexacue_common::config::Config;
 use hexacue_common::constants::FRAME_PERIOD_S;
-use hexacue_common::wire::{ControlCommand, FaultCode, ServoFeedback, SupervisorState as S};
+use hexacue_common::wire::{ControlCommand, ServoFeedback, SupervisorFault, SupervisorState as S};
 use hexacue_common::Pose;
 use proptest::prelude::*;
 
@@ -313,7 +313,7 @@ fn estop_latches_a_fault_that_needs_a_reset() {
     rig.engage_and_run(|k| Some(ride(k)));
     let r = rig.sup.control(ControlCommand::Estop);
     assert_eq!(r.state, S::Fault.code());
-    assert_eq!(rig.sup.fault(), FaultCode::Estop);
+    assert_eq!(rig.sup.fault(), SupervisorFault::Estop);
     let out = rig.frame(Some(ride(1)));
     assert!(!out.enable);
     assert_eq!(rig.sup.control(ControlCommand::Engage).accepted, 0);
@@ -321,7 +321,7 @@ fn estop_latches_a_fault_that_needs_a_reset() {
     assert_eq!(rig.sup.state(), S::Fault);
     let r = rig.sup.control(ControlCommand::Reset);
     assert_eq!(r.state, S::Parked.code());
-    assert_eq!(rig.sup.fault(), FaultCode::None);
+    assert_eq!(rig.sup.fault(), SupervisorFault::None);
     rig.engage_and_run(|k| Some(ride(k)));
 }
 
@@ -333,20 +333,20 @@ fn drive_faults_following_errors_and_lost_feedback_latch_faults() {
     rig.frame(Some(ride(1)));
     assert_eq!(
         (rig.sup.state(), rig.sup.fault()),
-        (S::Fault, FaultCode::AxisFault)
+        (S::Fault, SupervisorFault::AxisFault)
     );
 
     let mut rig = Rig::new();
     rig.engage_and_run(|k| Some(ride(k)));
     rig.following_error_m = 0.05;
     rig.frame(Some(ride(1)));
-    assert_eq!(rig.sup.fault(), FaultCode::FollowingError);
+    assert_eq!(rig.sup.fault(), SupervisorFault::FollowingError);
 
     let mut rig = Rig::new();
     rig.engage_and_run(|k| Some(ride(k)));
     rig.feedback = false;
     let out = rig.frame(Some(ride(1)));
-    assert_eq!(rig.sup.fault(), FaultCode::FeedbackLost);
+    assert_eq!(rig.sup.fault(), SupervisorFault::FeedbackLost);
     assert!(!out.enable);
 }
 
@@ -366,7 +366,7 @@ fn drives_that_never_enable_time_out() {
             feedback_lost: false,
         });
     }
-    assert_eq!(rig.sup.fault(), FaultCode::EnableTimeout);
+    assert_eq!(rig.sup.fault(), SupervisorFault::EnableTimeout);
 }
 
 #[test]

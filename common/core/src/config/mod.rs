@@ -1,0 +1,262 @@
+//! The one TOML config schema for the whole stack.
+//!
+//! Every section has a built-in default ([`Config::default`]), so every
+//! command runs without a file. A user file is merged over the default (tables
+//! merge key by key, everything else replaces), then `--set key=value`
+//! overrides are applied (dotted path, value in TOML syntax), then the result
+//! is deserialized with `deny_unknown_fields` and validated. Every error names
+//! the key, the value and what is allowed.
+
+pub mod dynamics;
+mod error;
+pub mod graph;
+pub mod kinematics;
+pub mod log;
+pub mod plausibility;
+pub mod servo;
+pub mod sim;
+pub mod washout;
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+pub use error::{check, check_all, check_range, ConfigError};
+
+/// The whole stack's configuration.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// Bicycle dynamics.
+    pub dynamics: dynamics::DynamicsConfig,
+    /// Washout filters and fuzzy tuner.
+    pub washout: washout::WashoutConfig,
+    /// Stewart–Gough platform geometry.
+    pub kinematics: kinematics::KinematicsConfig,
+    /// Servo-drive emulator.
+    pub servo: servo::ServoConfig,
+    /// Offline simulator scenarios.
+    pub sim: sim::SimConfig,
+    /// Multi-process graph runtime and safety supervisor.
+    pub graph: graph::GraphConfig,
+    /// Logging.
+    pub log: log::LogConfig,
+    /// Bounds of physically plausible vehicle motion.
+    pub plausibility: plausibility::PlausibilityConfig,
+}
+
+impl Config {
+    /// Load the effective config: default, then `file` merged over it, then
+    /// each `key=value` of `sets` applied in order; deserialize and validate.
+    pub fn load(file: Option<&Path>, sets: &[String]) -> Result<Config, ConfigError> {
+        let mut tree = Self::default_tree()?;
+        if let Some(path) = file {
+            let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+                path: path.display().to_string(),
+                message: e.to_string(),
+            })?;
+            let user: toml::Table =
+                text.parse()
+                    .map_err(|e: toml::de::Error| ConfigError::Syntax {
+                        origin: path.display().to_string(),
+                        message: e.to_string(),
+                    })?;
+            merge(&mut tree, user);
+        }
+        for set in sets {
+            apply_set(&mut tree, set)?;
+        }
+        Self::from_tree(tree)
+    }
+
+    /// Parse a complete or partial TOML document (merged over the default).
+    pub fn from_toml_str(text: &str) -> Result<Config, ConfigError> {
+        let mut tree = Self::default_tree()?;
+        let user: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| ConfigError::Syntax {
+                origin: "<string>".into(),
+                message: e.to_string(),
+            })?;
+        merge(&mut tree, user);
+        Self::from_tree(tree)
+    }
+
+    /// The effective config as TOML (what `hexacue config dump` prints).
+    pub fn to_toml_string(&self) -> String {
+        // Serializing plain data structs to TOML cannot fail.
+        toml::to_string_pretty(self).unwrap_or_else(|e| format!("# cannot serialize config: {e}\n"))
+    }
+
+    /// Check every value against what is allowed.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.dynamics.validate()?;
+        self.washout.validate()?;
+        self.kinematics.validate()?;
+        self.servo.validate()?;
+        self.sim.validate()?;
+        self.graph.validate()?;
+        self.log.validate()?;
+        self.plausibility.validate()?;
+        Ok(())
+    }
+
+    fn default_tree() -> Result<toml::Table, ConfigError> {
+        toml::Table::try_from(Config::default()).map_err(|e| ConfigError::Schema {
+            key: String::new(),
+            message: format!("built-in default does not serialize: {e}"),
+        })
+    }
+
+    fn from_tree(tree: toml::Table) -> Result<Config, ConfigError> {
+        let value = toml::Value::Table(tree);
+        let cfg: Config = serde_path_to_error::deserialize(value.clone()).map_err(|e| {
+            let key = e.path().to_string();
+            // The value as given, so the message names it whatever serde says.
+            let given = lookup(&value, &key).map(|v| v.to_string());
+            let mut message = e.into_inner().to_string();
+            // toml appends "\nin `key`"; the key is already in front.
+            if let Some(cut) = message.find("\nin `") {
+                message.truncate(cut);
+            }
+            let message = match given {
+                Some(v) if !message.contains(&v) => format!("{v} is not allowed: {message}"),
+                _ => message,
+            };
+            ConfigError::Schema { key, message }
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+}
+
+/// The value at dotted `path` (serde_path_to_error's rendering) in `root`.
+fn lookup<'a>(root: &'a toml::Value, path: &str) -> Option<&'a toml::Value> {
+    let mut v = root;
+    for part in path.split('.') {
+        v = match part.split_once('[') {
+            Some((name, idx)) => {
+                let i: usize = idx.trim_end_matches(']').parse().ok()?;
+                v.get(name)?.get(i)?
+            }
+            None => v.get(part)?,
+        };
+    }
+    Some(v)
+}
+
+/// Merge `over` into `base`: tables merge recursively, other values replace.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// Apply one `dotted.key=value` override.
+fn apply_set(tree: &mut toml::Table, set: &str) -> Result<(), ConfigError> {
+    let bad = |message: String| ConfigError::BadSet {
+        arg: set.to_string(),
+        message,
+    };
+    let (key, raw) = set
+        .split_once('=')
+        .ok_or_else(|| bad("expected key=value, e.g. washout.mode=\"fuzzy\"".into()))?;
+    let key = key.trim();
+    let raw = raw.trim();
+    if key.is_empty() || key.split('.').any(|p| p.is_empty()) {
+        return Err(bad(
+            "the key must be a dotted path such as washout.tilt.rate_limit_deg_s".into(),
+        ));
+    }
+    let value = parse_value(raw).ok_or_else(|| {
+        bad(format!(
+            "`{raw}` is not a TOML value (numbers: 4.0, arrays: [4.0,4.0], strings: \"fixed\")"
+        ))
+    })?;
+    let parts: Vec<&str> = key.split('.').collect();
+    let (last, parents) = parts.split_last().ok_or_else(|| bad("empty key".into()))?;
+    let mut table = tree;
+    let mut walked = String::new();
+    for p in parents {
+        if !walked.is_empty() {
+            walked.push('.');
+        }
+        walked.push_str(p);
+        let entry = table
+            .entry((*p).to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        table = match entry {
+            toml::Value::Table(t) => t,
+            _ => return Err(bad(format!("`{walked}` is a value, not a section"))),
+        };
+    }
+    table.insert((*last).to_string(), value);
+    Ok(())
+}
+
+/// A TOML value; a bare word (`fuzzy`) is taken as a string for convenience.
+fn parse_value(raw: &str) -> Option<toml::Value> {
+    let doc = format!("v = {raw}");
+    if let Ok(mut t) = doc.parse::<toml::Table>() {
+        return t.remove("v");
+    }
+    let bare = !raw.is_empty()
+        && raw
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    bare.then(|| toml::Value::String(raw.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_validates_and_round_trips() {
+        let cfg = Config::default();
+        cfg.validate().expect("default config is valid");
+        let text = cfg.to_toml_string();
+        let back = Config::from_toml_str(&text).expect("dump parses");
+        assert_eq!(back, cfg);
+    }
+
+    #[test]
+    fn unknown_key_is_named() {
+        let err = Config::from_toml_str("[washout]\nbogus_key = 1\n").unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.contains("bogus_key"), "{msg}");
+    }
+
+    #[test]
+    fn set_bad_syntax_is_reported() {
+        let err = Config::load(None, &["washout".into()]).unwrap_err();
+        assert!(matches!(err, ConfigError::BadSet { .. }), "{err}");
+        let err = Config::load(None, &["a..b=1".into()]).unwrap_err();
+        assert!(matches!(err, ConfigError::BadSet { .. }), "{err}");
+    }
+
+    #[test]
+    fn wrong_type_names_key_and_value() {
+        let err = Config::load(None, &["washout.mode=3".into()]).unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.contains("washout.mode") && msg.contains('3'), "{msg}");
+        assert!(!msg.contains("\nin `"), "{msg}");
+        let err = Config::load(None, &["kinematics.leg_min_m=true".into()]).unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            msg.contains("kinematics.leg_min_m") && msg.contains("true"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn set_unknown_section_is_named() {
+        let err = Config::load(None, &["nosuch.key=1".into()]).unwrap_err();
+        assert!(err.to_string().contains("nosuch"), "{err}");
+    }
+}

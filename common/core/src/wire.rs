@@ -1,0 +1,445 @@
+//! Wire types: every message exchanged between hexacue processes.
+//!
+//! Each type is `#[repr(C)]`, fixed-size, `Copy`, and carries an explicit
+//! versioned iceoryx2 type name; bump the suffix whenever the layout changes
+//! so mismatched binaries fail to open the service instead of misreading it.
+//! Per-sample metadata (sequence, timestamps) travels in [`FrameHeader`], the
+//! iceoryx2 user header, not in the payloads. Each payload names its service
+//! through [`Topic::SERVICE`]; the full service name is
+//! `<graph prefix>/<SERVICE>`.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::Pose;
+
+/// A payload type bound to one service name.
+pub trait Topic: Copy + Default + ZeroCopySend + core::fmt::Debug + 'static {
+    /// Service name suffix (the graph prefix goes in front).
+    const SERVICE: &'static str;
+}
+
+/// User header carried by every sample.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
+#[type_name("hexacue::FrameHeader.v1")]
+#[repr(C)]
+pub struct FrameHeader {
+    /// Frame sequence number, assigned by the input reader and propagated.
+    pub seq: u64,
+    /// When the input reader published this frame, CLOCK_MONOTONIC, ns
+    /// (0: the sample carries no frame, e.g. a supervisor tick before the
+    /// first pose command).
+    pub origin_time_ns: u64,
+    /// When this sample was published by its own stage, CLOCK_MONOTONIC, ns.
+    pub publish_time_ns: u64,
+}
+
+/// Driver input: what the rider does with the joystick (or a scenario).
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("hexacue::DriverInput.v1")]
+#[repr(C)]
+pub struct DriverInput {
+    /// Steering angle at the front wheel, rad, positive = steer left.
+    pub steer_rad: f64,
+    /// Pedalling torque at the rear wheel, N·m (≥ 0).
+    pub pedal_torque_nm: f64,
+    /// Brake demand, 0 (off) … 1 (full).
+    pub brake: f64,
+}
+
+impl Topic for DriverInput {
+    const SERVICE: &'static str = "driver_input";
+}
+
+/// Vehicle motion at the rider's head, from the bicycle dynamics.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("hexacue::VehicleMotion.v1")]
+#[repr(C)]
+pub struct VehicleMotion {
+    /// Specific force f = a − g at the head, m/s², in the frame chosen by
+    /// `dynamics.output_frame` ("road": heading and road pitch, no lean — the
+    /// default; "body": the leaned bicycle frame). At rest (0, 0, +g).
+    pub specific_force_mps2: [f64; 3],
+    /// Angular velocity of the vehicle, rad/s, same frame as the specific force.
+    pub angular_velocity_rad_s: [f64; 3],
+    /// Vehicle position in the world frame, m.
+    pub position_m: [f64; 3],
+    /// Vehicle attitude [roll, pitch, yaw], rad.
+    pub attitude_rad: [f64; 3],
+    /// Forward speed, m/s.
+    pub speed_mps: f64,
+}
+
+impl Topic for VehicleMotion {
+    const SERVICE: &'static str = "vehicle_motion";
+}
+
+/// Platform pose command from the washout.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("hexacue::PlatformCommand.v1")]
+#[repr(C)]
+pub struct PlatformCommand {
+    /// Surge relative to neutral, m.
+    pub x_m: f64,
+    /// Sway relative to neutral, m.
+    pub y_m: f64,
+    /// Heave relative to neutral, m.
+    pub z_m: f64,
+    /// Roll, rad.
+    pub roll_rad: f64,
+    /// Pitch, rad.
+    pub pitch_rad: f64,
+    /// Yaw, rad.
+    pub yaw_rad: f64,
+}
+
+impl Topic for PlatformCommand {
+    const SERVICE: &'static str = "platform_command";
+}
+
+impl From<Pose> for PlatformCommand {
+    fn from(p: Pose) -> Self {
+        PlatformCommand {
+            x_m: p.x_m,
+            y_m: p.y_m,
+            z_m: p.z_m,
+            roll_rad: p.roll_rad,
+            pitch_rad: p.pitch_rad,
+            yaw_rad: p.yaw_rad,
+        }
+    }
+}
+
+impl From<PlatformCommand> for Pose {
+    fn from(c: PlatformCommand) -> Self {
+        Pose {
+            x_m: c.x_m,
+            y_m: c.y_m,
+            z_m: c.z_m,
+            roll_rad: c.roll_rad,
+            pitch_rad: c.pitch_rad,
+            yaw_rad: c.yaw_rad,
+        }
+    }
+}
+
+/// Leg command from the kinematics/safety supervisor to the servo drives.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("hexacue::LegCommand.v1")]
+#[repr(C)]
+pub struct LegCommand {
+    /// Commanded leg lengths, joint to joint, m.
+    pub leg_length_m: [f64; 6],
+    /// Commanded leg velocities, m/s.
+    pub leg_velocity_mps: [f64; 6],
+    /// Supervisor state code (see the kinematics crate).
+    pub supervisor_state: u32,
+    /// Drive enable request: 1 = operation enabled wanted, 0 = disable.
+    pub enable: u32,
+}
+
+impl Topic for LegCommand {
+    const SERVICE: &'static str = "leg_command";
+}
+
+/// Feedback from the servo drives.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("hexacue::ServoFeedback.v1")]
+#[repr(C)]
+pub struct ServoFeedback {
+    /// Actual leg lengths, m.
+    pub actual_leg_m: [f64; 6],
+    /// Actual leg velocities, m/s.
+    pub actual_velocity_mps: [f64; 6],
+    /// q-axis current per motor, A.
+    pub iq_a: [f64; 6],
+    /// Following error (command − actual) per axis, m.
+    pub following_error_m: [f64; 6],
+    /// CiA 402 statusword per axis.
+    pub statusword: [u16; 6],
+    /// Fault reason code per axis (0 = none).
+    pub fault_code: [u16; 6],
+}
+
+impl Topic for ServoFeedback {
+    const SERVICE: &'static str = "servo_feedback";
+}
+
+/// Periodic status of one process, published on `<prefix>/status/<name>`
+/// (see [`status_service`]): every few frames, at once on a state change and
+/// on every deadline miss.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
+#[type_name("hexacue::ProcessStatus.v2")]
+#[repr(C)]
+pub struct ProcessStatus {
+    /// Which stage this process runs ([`StageKind`] code).
+    pub stage: u32,
+    /// Process state ([`ProcessState`] code).
+    pub state: u32,
+    /// Safety-supervisor state ([`SupervisorState`] code; kinematics only,
+    /// 0 elsewhere).
+    pub supervisor_state: u32,
+    /// Latched fault ([`SupervisorFault`] code; kinematics only, 0 elsewhere).
+    pub fault: u32,
+    /// Frames received from upstream (distinct sequence numbers).
+    pub frames_in: u64,
+    /// Frames published downstream.
+    pub frames_out: u64,
+    /// Deadline misses on the upstream link (period + grace without data,
+    /// then once per further period).
+    pub deadline_misses: u64,
+    /// Deadline misses on the second link (kinematics: servo feedback).
+    pub feedback_misses: u64,
+    /// Upstream frames never seen (gaps in the sequence numbers).
+    pub frames_lost: u64,
+    /// Frames whose processing overran the period; for the input reader,
+    /// wake-ups later than the overrun threshold.
+    pub overruns: u64,
+    /// `notify()` calls that reported a missed event-service deadline
+    /// (counted, never propagated).
+    pub late_notifies: u64,
+    /// Supervisor frames in which the limit filter changed the command.
+    pub interventions: u64,
+    /// Inputs rejected: the supervisor's non-finite or out-of-range poses;
+    /// the washout's implausible vehicle-motion frames.
+    pub rejected: u64,
+    /// Supervisor state transitions since start.
+    pub transitions: u64,
+    /// Latency of the last frame: this stage's publish time minus the
+    /// frame's origin time, ns.
+    pub last_latency_ns: u64,
+    /// Largest such latency seen, ns.
+    pub max_latency_ns: u64,
+}
+
+impl Topic for ProcessStatus {
+    /// Prefix of the status topics; each process publishes on
+    /// [`status_service`]`(name)`.
+    const SERVICE: &'static str = "status";
+}
+
+/// Service-name suffix of a process's status topic: `status/<name>`.
+pub fn status_service(process_name: &str) -> String {
+    format!("status/{process_name}")
+}
+
+/// What a process of the graph is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum StageKind {
+    /// The input reader (the 20 ms clock).
+    Input = 1,
+    /// Vehicle dynamics.
+    Dynamics = 2,
+    /// Washout.
+    Washout = 3,
+    /// Inverse kinematics + safety supervisor.
+    Kinematics = 4,
+    /// Servo-drive emulator.
+    Servo = 5,
+}
+
+/// Lifecycle state of a process (the `state` of [`ProcessStatus`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum ProcessState {
+    /// Setting up ports.
+    Starting = 0,
+    /// Ports are up; waiting for the first upstream frame.
+    Ready = 1,
+    /// Frames are flowing.
+    Running = 2,
+    /// Upstream missed its deadline (last status shows the misses).
+    Starved = 3,
+    /// Input reader: the ride ended; it holds the last input.
+    Finished = 4,
+    /// Shutting down.
+    Stopping = 5,
+}
+
+/// States of the safety supervisor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum SupervisorState {
+    /// At the park pose, drives disabled.
+    Parked = 1,
+    /// Drives enabled, ramping from where the platform is to the live command.
+    Engaging = 2,
+    /// Following the live command within limits.
+    Running = 3,
+    /// Upstream missed a deadline: holding the last safe pose.
+    Hold = 4,
+    /// Ramping to the park pose within limits.
+    Parking = 5,
+    /// Latched fault: drives disabled until an explicit reset.
+    Fault = 6,
+}
+
+/// Why the supervisor latched a fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum SupervisorFault {
+    /// No fault.
+    None = 0,
+    /// Servo feedback stopped arriving while the drives were enabled.
+    FeedbackLost = 1,
+    /// A drive reported a fault.
+    AxisFault = 2,
+    /// A following error exceeded its limit.
+    FollowingError = 3,
+    /// Emergency stop requested on the control service.
+    Estop = 4,
+    /// The drives did not report "operation enabled" in time.
+    EnableTimeout = 5,
+}
+
+/// Commands accepted on the control service.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum ControlCommand {
+    /// Enable the drives and ramp to the live command.
+    Engage = 1,
+    /// Ramp to the park pose and disable the drives.
+    Park = 2,
+    /// Disable the drives at once and latch a fault.
+    Estop = 3,
+    /// Clear a latched fault (back to parked).
+    Reset = 4,
+    /// Only report the state.
+    Status = 5,
+}
+
+macro_rules! wire_enum_codes {
+    ($t:ty, $($v:ident = $name:literal),+ $(,)?) => {
+        impl $t {
+            /// The numeric code carried on the wire.
+            pub fn code(self) -> u32 {
+                self as u32
+            }
+            /// The value for a wire code, if it is one.
+            pub fn from_code(code: u32) -> Option<Self> {
+                $(if code == <$t>::$v as u32 { return Some(<$t>::$v); })+
+                None
+            }
+            /// Lower-case name, as printed and as accepted on the command line.
+            pub fn name(self) -> &'static str {
+                match self { $(<$t>::$v => $name),+ }
+            }
+            /// Every value, in code order.
+            pub const ALL: &'static [$t] = &[$(<$t>::$v),+];
+        }
+    };
+}
+
+wire_enum_codes!(
+    StageKind,
+    Input = "input",
+    Dynamics = "dynamics",
+    Washout = "washout",
+    Kinematics = "kinematics",
+    Servo = "servo"
+);
+wire_enum_codes!(
+    ProcessState,
+    Starting = "starting",
+    Ready = "ready",
+    Running = "running",
+    Starved = "starved",
+    Finished = "finished",
+    Stopping = "stopping"
+);
+wire_enum_codes!(
+    SupervisorState,
+    Parked = "parked",
+    Engaging = "engaging",
+    Running = "running",
+    Hold = "hold",
+    Parking = "parking",
+    Fault = "fault"
+);
+wire_enum_codes!(
+    SupervisorFault,
+    None = "none",
+    FeedbackLost = "feedback-lost",
+    AxisFault = "axis-fault",
+    FollowingError = "following-error",
+    Estop = "estop",
+    EnableTimeout = "enable-timeout"
+);
+wire_enum_codes!(
+    ControlCommand,
+    Engage = "engage",
+    Park = "park",
+    Estop = "estop",
+    Reset = "reset",
+    Status = "status"
+);
+
+/// Service-name suffix of the supervisor's control service
+/// (request-response: [`ControlRequest`] → [`ControlResponse`]).
+pub const CONTROL_SERVICE: &str = "control";
+
+/// A request on the control service.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
+#[type_name("hexacue::ControlRequest.v1")]
+#[repr(C)]
+pub struct ControlRequest {
+    /// [`ControlCommand`] code.
+    pub command: u32,
+    /// Reserved, keeps the layout 8-byte aligned.
+    pub reserved: u32,
+}
+
+/// The supervisor's answer to a [`ControlRequest`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
+#[type_name("hexacue::ControlResponse.v1")]
+#[repr(C)]
+pub struct ControlResponse {
+    /// 1 when the command was accepted, 0 when refused in this state.
+    pub accepted: u32,
+    /// [`SupervisorState`] code after handling the command.
+    pub state: u32,
+    /// Latched [`SupervisorFault`] code.
+    pub fault: u32,
+    /// 1 when the operator wants the platform engaged.
+    pub engage_requested: u32,
+    /// Supervisor state transitions since start.
+    pub transitions: u64,
+    /// Limit interventions since start.
+    pub interventions: u64,
+    /// Rejected inputs since start.
+    pub rejected: u64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn enum_codes_round_trip() {
+        for s in SupervisorState::ALL {
+            assert_eq!(SupervisorState::from_code(s.code()), Some(*s));
+        }
+        for c in ControlCommand::ALL {
+            assert_eq!(ControlCommand::from_code(c.code()), Some(*c));
+        }
+        assert_eq!(SupervisorState::from_code(0), None);
+        assert_eq!(SupervisorFault::from_code(99), None);
+        assert_eq!(StageKind::Servo.name(), "servo");
+    }
+
+    #[test]
+    fn pose_and_platform_command_convert_both_ways() {
+        let p = Pose {
+            x_m: 0.1,
+            y_m: -0.2,
+            z_m: 0.03,
+            roll_rad: 0.04,
+            pitch_rad: -0.05,
+            yaw_rad: 0.06,
+        };
+        let c = PlatformCommand::from(p);
+        assert_eq!((c.x_m, c.y_m, c.z_m), (0.1, -0.2, 0.03));
+        assert_eq!((c.roll_rad, c.pitch_rad, c.yaw_rad), (0.04, -0.05, 0.06));
+        assert_eq!(Pose::from(c), p);
+    }
+}

@@ -1,0 +1,6 @@
+//! The integration tests of the input process, one test binary (each module was
+//! a test file of its own).
+
+hexacue_test_support::counting_allocator!();
+
+mod no_alloc;

@@ -1,0 +1,10 @@
+//! The integration tests of the washout, one test binary (each module was
+//! a test file of its own).
+
+hexacue_test_support::counting_allocator!();
+
+mod behaviour;
+mod common;
+mod no_alloc;
+mod paper_claims;
+mod scenarios;

@@ -1,0 +1,92 @@
+//! The launcher's supervision paths, driven by the small fault programs in
+//! tests/faults/ (external programs in a launch file): a process that
+//! crashes at once (restarts with backoff, then the launcher gives up), one
+//! that never reports ready (the ready timeout), one that ignores SIGTERM
+//! (the SIGKILL escalation). The pure restart logic has its own tests with
+//! a fake clock (launch/src/run/watch.rs).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+use hexacue_test_support::{unique_prefix, TempDir};
+
+fn faults_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/faults")
+}
+
+/// Run `hexacue run` on a launch file with one process `program`.
+fn run_one(
+    dir: &TempDir,
+    program: &str,
+    process_keys: &str,
+    graph_keys: &str,
+) -> (Output, Duration) {
+    let file = dir.path().join("launch.toml");
+    let program = faults_dir().join(program);
+    std::fs::write(
+        &file,
+        format!(
+            "[graph]\nprefix = \"{}\"\nengage_on_start = false\n{graph_keys}\n\
+             [[process]]\nname = \"fault\"\nprogram = \"{}\"\n{process_keys}\n",
+            unique_prefix("lf"),
+            program.display()
+        ),
+    )
+    .expect("launch file");
+    let t0 = Instant::now();
+    let out = Command::new(env!("CARGO_BIN_EXE_hexacue"))
+        .args(["run", "--quiet", "--duration", "2"])
+        .arg(&file)
+        .output()
+        .expect("hexacue run");
+    (out, t0.elapsed())
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+#[test]
+fn a_process_that_crashes_at_once_is_restarted_then_given_up() {
+    let dir = TempDir::new("launcher");
+    let (o, took) = run_one(
+        &dir,
+        "crashes_at_once.sh",
+        "ready = \"spawned\"\nrestart = \"on-failure\"\nmax_restarts = 2\nbackoff_ms = 50\nbackoff_max_ms = 100",
+        "",
+    );
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert_eq!(e.matches("restarted `fault`").count(), 2, "{e}");
+    assert!(e.contains("exited 3 times within 60 s"), "{e}");
+    assert!(took < Duration::from_secs(30), "{took:?}");
+}
+
+#[test]
+fn a_process_that_never_reports_ready_times_out() {
+    let dir = TempDir::new("launcher");
+    let (o, took) = run_one(&dir, "hangs_after_start.sh", "", "ready_timeout_s = 1.0");
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("did not report ready within 1.0 s"), "{e}");
+    assert!(took < Duration::from_secs(30), "{took:?}");
+}
+
+#[test]
+fn a_process_that_ignores_sigterm_is_killed_after_the_stop_timeout() {
+    let dir = TempDir::new("launcher");
+    let (o, took) = run_one(
+        &dir,
+        "ignores_sigterm.sh",
+        "ready = \"spawned\"",
+        "stop_timeout_s = 0.5",
+    );
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{e}");
+    assert!(
+        e.contains("did not stop within 0.5 s of SIGTERM; sending SIGKILL"),
+        "{e}"
+    );
+    assert!(took < Duration::from_secs(30), "{took:?}");
+}
