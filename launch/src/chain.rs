@@ -204,7 +204,7 @@ impl Chain {
                 None
             }
             Drives::Emulated(d) => {
-                d.follow_enable(command.enable);
+                d.follow_enable(command.enable_code());
                 let setpoint = command.enable.then_some(&command.legs_m);
                 self.feedback = d.step_frame(setpoint, FRAME_PERIOD_S);
                 Some(ServoRecord {

@@ -124,7 +124,7 @@ impl From<PlatformCommand> for Pose {
 
 /// Leg command from the kinematics/safety supervisor to the servo drives.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("hexacue::LegCommand.v1")]
+#[type_name("hexacue::LegCommand.v2")]
 #[repr(C)]
 pub struct LegCommand {
     /// Commanded leg lengths, joint to joint, m.
@@ -133,9 +133,26 @@ pub struct LegCommand {
     pub leg_velocity_mps: [f64; 6],
     /// Supervisor state code (see the kinematics crate).
     pub supervisor_state: u32,
-    /// Drive enable request: 1 = operation enabled wanted, 0 = disable.
+    /// Drive enable request: [`ENABLE_OFF`], [`ENABLE_ON`] or
+    /// [`ENABLE_RESET`].
     pub enable: u32,
 }
+
+/// [`LegCommand::enable`]: switch the drives off ("switch on disabled").
+pub const ENABLE_OFF: u32 = 0;
+/// [`LegCommand::enable`]: operation enabled wanted; a drive in fault stays
+/// in fault.
+pub const ENABLE_ON: u32 = 1;
+/// [`LegCommand::enable`]: reset the drives' faults (the CiA 402 fault-reset
+/// edge), then enable them. The supervisor asks for it only when it has
+/// decided that the fault is recoverable.
+pub const ENABLE_RESET: u32 = 2;
+
+/// The CiA 301 emergency code of a drive whose setpoints stopped arriving
+/// (life guard / heartbeat error): it quick-stops and reports this code. The
+/// one drive fault the supervisor may recover from by itself
+/// (`graph.supervisor.recovery.drive_timeout`).
+pub const DRIVE_FAULT_COMMAND_TIMEOUT: u16 = 0x8130;
 
 impl Topic for LegCommand {
     const SERVICE: &'static str = "leg_command";
@@ -168,7 +185,7 @@ impl Topic for ServoFeedback {
 /// (see [`status_service`]): every few frames, at once on a state change and
 /// on every deadline miss.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
-#[type_name("hexacue::ProcessStatus.v2")]
+#[type_name("hexacue::ProcessStatus.v3")]
 #[repr(C)]
 pub struct ProcessStatus {
     /// Which stage this process runs ([`StageKind`] code).
@@ -178,8 +195,22 @@ pub struct ProcessStatus {
     /// Safety-supervisor state ([`SupervisorState`] code; kinematics only,
     /// 0 elsewhere).
     pub supervisor_state: u32,
-    /// Latched fault ([`SupervisorFault`] code; kinematics only, 0 elsewhere).
+    /// Latched fault ([`SupervisorFault`] code; kinematics only; the servo:
+    /// 1 while any axis reports a fault).
     pub fault: u32,
+    /// The axis (1–6) whose drive fault the supervisor latched, 0 for none.
+    pub fault_axis: u32,
+    /// That drive's emergency code (e.g. 0x8130), 0 for none.
+    pub fault_drive_code: u32,
+    /// Kinematics: 1 while the operator wants the platform engaged.
+    pub engage_requested: u32,
+    /// Stalls seen: wake-ups later than `graph.stall_threshold_ms` after
+    /// they were due (a frozen process, graph or host).
+    pub stalls: u64,
+    /// The longest stall, ns.
+    pub longest_stall_ns: u64,
+    /// Waits interrupted by a signal (and resumed).
+    pub interrupted_waits: u64,
     /// Frames received from upstream (distinct sequence numbers).
     pub frames_in: u64,
     /// Frames published downstream.
@@ -270,8 +301,14 @@ pub enum SupervisorState {
     Hold = 4,
     /// Ramping to the park pose within limits.
     Parking = 5,
-    /// Latched fault: drives disabled until an explicit reset.
+    /// Drives disabled after a fault: until an explicit reset or, for a
+    /// recoverable fault, until its cause is gone.
     Fault = 6,
+    /// Drives disabled, the platform not at the park pose (after an e-stop
+    /// and reset, a restarted supervisor mid-ride, a recovered fault without
+    /// an engage request): until a park or an engage. "Parked" always means
+    /// at the park pose and settled.
+    Stopped = 7,
 }
 
 /// Why the supervisor latched a fault.
@@ -282,7 +319,7 @@ pub enum SupervisorFault {
     None = 0,
     /// Servo feedback stopped arriving while the drives were enabled.
     FeedbackLost = 1,
-    /// A drive reported a fault.
+    /// A drive reported a fault that signals a physical problem.
     AxisFault = 2,
     /// A following error exceeded its limit.
     FollowingError = 3,
@@ -290,6 +327,9 @@ pub enum SupervisorFault {
     Estop = 4,
     /// The drives did not report "operation enabled" in time.
     EnableTimeout = 5,
+    /// A drive quick-stopped because its setpoints stopped arriving
+    /// ([`DRIVE_FAULT_COMMAND_TIMEOUT`]).
+    DriveTimeout = 6,
 }
 
 /// Commands accepted on the control service.
@@ -302,7 +342,8 @@ pub enum ControlCommand {
     Park = 2,
     /// Disable the drives at once and latch a fault.
     Estop = 3,
-    /// Clear a latched fault (back to parked).
+    /// Clear a latched fault (parked when the platform is at the park pose,
+    /// else stopped).
     Reset = 4,
     /// Only report the state.
     Status = 5,
@@ -354,7 +395,8 @@ wire_enum_codes!(
     Running = "running",
     Hold = "hold",
     Parking = "parking",
-    Fault = "fault"
+    Fault = "fault",
+    Stopped = "stopped"
 );
 wire_enum_codes!(
     SupervisorFault,
@@ -363,7 +405,8 @@ wire_enum_codes!(
     AxisFault = "axis-fault",
     FollowingError = "following-error",
     Estop = "estop",
-    EnableTimeout = "enable-timeout"
+    EnableTimeout = "enable-timeout",
+    DriveTimeout = "drive-timeout"
 );
 wire_enum_codes!(
     ControlCommand,

@@ -124,7 +124,7 @@ impl KinematicsNode {
                 leg_length_m: out.legs_m,
                 leg_velocity_mps: out.velocity_mps,
                 supervisor_state: out.state.code(),
-                enable: u32::from(out.enable),
+                enable: out.enable_code(),
             },
         )?;
         if cmd.is_some() {
@@ -142,6 +142,10 @@ impl KinematicsNode {
         s.late_notifies = self.legs_pub.late_notifies();
         s.supervisor_state = self.sup.state().code();
         s.fault = self.sup.fault().code();
+        let af = self.sup.axis_fault().unwrap_or_default();
+        s.fault_axis = u32::from(af.axis);
+        s.fault_drive_code = u32::from(af.code);
+        s.engage_requested = u32::from(self.sup.engage_requested());
         s.interventions = self.sup.interventions();
         s.rejected = self.sup.rejected();
         s.transitions = self.sup.transitions();

@@ -11,9 +11,24 @@
 //!     ▲                   │  ▲                 │         │ upstream back
 //!     │                   ▼  │ upstream back   ▼ miss    │
 //!     └──settled── parking ◀─┴── N misses ──── hold ─────┘
-//!   any ──feedback lost / axis fault / following error / e-stop──▶ fault ──reset──▶ parked
+//!                     ▲
+//!   stopped ──park────┘   (and ──engage──▶ engaging)
+//!   any ──feedback lost / drive fault / following error / e-stop──▶ fault
+//!   fault ──reset──▶ parked (at the park pose) or stopped (anywhere else)
+//!   fault (recoverable class, cause gone) ──▶ engaging (engage wanted) or stopped
 //! ```
 //!
+//! - The state tells the truth about the platform: `parked` only at the park
+//!   pose (within the settle tolerance) with the drives off; with the drives
+//!   off anywhere else it is `stopped`. A new supervisor starts `stopped` and
+//!   becomes `parked` on the first feedback that shows the platform there.
+//! - Faults of a recoverable class (`graph.supervisor.recovery`: a drive's
+//!   command timeout, lost feedback, an enable timeout) clear by themselves
+//!   once frames and feedback flow again without a physical drive fault; the
+//!   platform then re-engages from where it stands if the operator had it
+//!   engaged (the drives are asked for a fault reset, `ENABLE_RESET`).
+//!   Physical drive faults, the following-error backstop and the e-stop stay
+//!   latched until a reset.
 //! - NaN/Inf poses and poses whose legs leave the range are rejected (and
 //!   counted); a rejected frame counts as a missed one.
 //! - Hold keeps the last accepted target; after `misses_before_park`
@@ -33,7 +48,8 @@
 //! let cfg = Config::default();
 //! let rig = StewartPlatform::new(&cfg.kinematics).unwrap();
 //! let mut sup = Supervisor::new(&cfg.graph, rig).unwrap();
-//! assert_eq!(sup.state(), SupervisorState::Parked);
+//! assert_eq!(sup.state(), SupervisorState::Stopped); // until feedback shows where
+//!
 //! assert!(sup.control(ControlCommand::Engage).accepted == 1);
 //! ```
 
@@ -41,10 +57,11 @@ pub mod filter;
 #[cfg(test)]
 mod tests;
 
-use hexacue_common::config::graph::{GraphConfig, SupervisorConfig};
+use hexacue_common::config::graph::{GraphConfig, Recovery, SupervisorConfig};
 use hexacue_common::constants::FRAME_PERIOD_S;
 use hexacue_common::wire::{
     ControlCommand, ControlResponse, ServoFeedback, SupervisorFault, SupervisorState,
+    DRIVE_FAULT_COMMAND_TIMEOUT, ENABLE_OFF, ENABLE_ON, ENABLE_RESET,
 };
 use hexacue_common::Pose;
 
@@ -92,8 +109,31 @@ pub struct SupervisorOutput {
     pub velocity_mps: [f64; 6],
     /// Drives should be enabled.
     pub enable: bool,
+    /// Ask the drives for a fault reset before enabling (a recovery).
+    pub reset: bool,
     /// State after this frame.
     pub state: SupervisorState,
+}
+
+impl SupervisorOutput {
+    /// The [`LegCommand::enable`](hexacue_common::wire::LegCommand) code.
+    pub fn enable_code(&self) -> u32 {
+        match (self.enable, self.reset) {
+            (false, _) => ENABLE_OFF,
+            (true, false) => ENABLE_ON,
+            (true, true) => ENABLE_RESET,
+        }
+    }
+}
+
+/// The drive fault behind a latched [`SupervisorFault::AxisFault`] or
+/// [`SupervisorFault::DriveTimeout`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct AxisFaultInfo {
+    /// Axis 1–6.
+    pub axis: u8,
+    /// The drive's emergency code (CiA 301), e.g. 0x8130.
+    pub code: u16,
 }
 
 /// The safety supervisor.
@@ -115,7 +155,14 @@ pub struct Supervisor {
     /// Frames since the engage began waiting for the drives.
     enabling_frames: u64,
     drives_enabled: bool,
+    /// The drives reported "operation enabled" on the previous feedback
+    /// while we asked for it (so a timeout now is a new one).
+    drives_ready_before: bool,
     hold_from: SupervisorState,
+    /// Where the platform is, from the feedback, is known.
+    located: bool,
+    /// The drive fault behind the latched fault, if any.
+    axis_fault: Option<AxisFaultInfo>,
     interventions: u64,
     rejected: u64,
     transitions: u64,
@@ -157,7 +204,7 @@ impl Supervisor {
             platform,
             hard,
             park_legs,
-            state: SupervisorState::Parked,
+            state: SupervisorState::Stopped,
             fault: SupervisorFault::None,
             engage_requested: false,
             target: None,
@@ -165,7 +212,10 @@ impl Supervisor {
             bad_frames: 0,
             enabling_frames: 0,
             drives_enabled: false,
+            drives_ready_before: false,
             hold_from: SupervisorState::Running,
+            located: false,
+            axis_fault: None,
             interventions: 0,
             rejected: 0,
             transitions: 0,
@@ -180,6 +230,11 @@ impl Supervisor {
     /// Latched fault ([`SupervisorFault::None`] unless in fault).
     pub fn fault(&self) -> SupervisorFault {
         self.fault
+    }
+
+    /// The drive fault behind the latched fault (axis and code), if any.
+    pub fn axis_fault(&self) -> Option<AxisFaultInfo> {
+        self.axis_fault
     }
 
     /// Frames in running or hold where the filter changed the command.
@@ -227,8 +282,12 @@ impl Supervisor {
                 self.engage_requested = false;
                 if matches!(
                     self.state,
-                    SupervisorState::Engaging | SupervisorState::Running | SupervisorState::Hold
+                    SupervisorState::Engaging
+                        | SupervisorState::Running
+                        | SupervisorState::Hold
+                        | SupervisorState::Stopped
                 ) {
+                    self.enabling_frames = 0;
                     self.go(SupervisorState::Parking);
                 }
                 true
@@ -239,9 +298,9 @@ impl Supervisor {
             }
             ControlCommand::Reset => {
                 if self.state == SupervisorState::Fault {
-                    self.fault = SupervisorFault::None;
                     self.engage_requested = false;
-                    self.go(SupervisorState::Parked);
+                    self.clear_fault();
+                    self.go(self.at_rest_state());
                 }
                 true
             }
@@ -266,21 +325,60 @@ impl Supervisor {
     /// One frame: accept or reject the command, run the state machine, step
     /// the limit filter, return the leg command.
     pub fn check(&mut self, input: &SupervisorInput) -> SupervisorOutput {
+        let fault_before = self.state == SupervisorState::Fault;
         let fresh = self.accept(input);
         if let Some(fb) = input.feedback {
+            if !self.located {
+                self.locate(fb);
+            }
             self.watch_feedback(fb);
         }
         if input.feedback_lost && self.drives_expected() {
             self.latch(SupervisorFault::FeedbackLost);
         }
-        self.advance(fresh, input.feedback);
+        // A fault latched this frame shows for at least this frame.
+        let recoverable = fault_before && self.may_recover(input);
+        self.advance(fresh, input, recoverable);
         let enable = self.drives_expected();
         self.drives_enabled = enable;
         SupervisorOutput {
             legs_m: *self.filter.position(),
             velocity_mps: *self.filter.velocity(),
             enable,
+            // Until the drives report ready after an enable request: a reset
+            // edge is harmless when they have no fault.
+            reset: enable && !self.drives_ready(input.feedback),
             state: self.state,
+        }
+    }
+
+    /// The first feedback: where is the platform, and are the drives
+    /// healthy? Parked only at the park pose; a physical drive fault is
+    /// latched; a drive that merely timed out needs the reset of an engage.
+    fn locate(&mut self, fb: &ServoFeedback) {
+        self.located = true;
+        self.filter.reset(fb.actual_leg_m, &self.hard);
+        if let Some(f) = physical_fault(fb) {
+            self.axis_fault = Some(f);
+            self.latch(SupervisorFault::AxisFault);
+        } else if self.state == SupervisorState::Stopped {
+            self.go(self.at_rest_state_of(&fb.actual_leg_m));
+        }
+    }
+
+    /// Parked when the filter (at the actual legs while the drives are off)
+    /// is at the park pose, else stopped.
+    fn at_rest_state(&self) -> SupervisorState {
+        self.at_rest_state_of(self.filter.position())
+    }
+
+    fn at_rest_state_of(&self, legs: &[f64; 6]) -> SupervisorState {
+        let at_park =
+            (0..6).all(|i| (legs[i] - self.park_legs[i]).abs() <= self.cfg.settle_tolerance_m);
+        if at_park {
+            SupervisorState::Parked
+        } else {
+            SupervisorState::Stopped
         }
     }
 
@@ -313,12 +411,25 @@ impl Supervisor {
     }
 
     fn watch_feedback(&mut self, fb: &ServoFeedback) {
-        let axis_fault = (0..6).any(|i| fb.fault_code[i] != 0 || fb.statusword[i] & SW_FAULT != 0);
-        if axis_fault && self.state != SupervisorState::Fault {
-            self.latch(SupervisorFault::AxisFault);
+        if let Some(f) = physical_fault(fb) {
+            // Also when a recoverable fault is latched: this one is worse.
+            if self.fault != SupervisorFault::AxisFault {
+                self.axis_fault = Some(f);
+                self.latch(SupervisorFault::AxisFault);
+            }
             return;
         }
+        // A drive that timed out while we expected it to follow: quick
+        // stopped. Not while an engage or park is still resetting it.
+        if let Some(f) = timeout_fault(fb) {
+            if self.drives_expected() && self.drives_enabled && self.drives_ready_before {
+                self.axis_fault = Some(f);
+                self.latch(SupervisorFault::DriveTimeout);
+                return;
+            }
+        }
         let all_enabled = (0..6).all(|i| fb.statusword[i] & SW_OP_ENABLED_MASK == SW_OP_ENABLED);
+        self.drives_ready_before = all_enabled && self.drives_enabled;
         let following = (0..6).any(|i| {
             let e = fb.following_error_m[i];
             !e.is_finite() || e.abs() > self.cfg.following_error_max_m
@@ -328,18 +439,61 @@ impl Supervisor {
         }
     }
 
-    fn advance(&mut self, fresh: bool, fb: Option<&ServoFeedback>) {
+    /// The recovery policy of the latched fault (`None`: always latched).
+    fn recovery(&self) -> Option<Recovery> {
+        let r = &self.cfg.recovery;
+        match self.fault {
+            SupervisorFault::DriveTimeout => Some(r.drive_timeout),
+            SupervisorFault::FeedbackLost => Some(r.feedback_lost),
+            SupervisorFault::EnableTimeout => Some(r.enable_timeout),
+            _ => None,
+        }
+    }
+
+    /// A recoverable fault whose cause is gone: feedback flowing without a
+    /// physical drive fault.
+    fn may_recover(&self, input: &SupervisorInput) -> bool {
+        self.recovery() == Some(Recovery::Auto)
+            && !input.feedback_lost
+            && input
+                .feedback
+                .is_some_and(|fb| physical_fault(fb).is_none())
+    }
+
+    fn clear_fault(&mut self) {
+        self.fault = SupervisorFault::None;
+        self.axis_fault = None;
+    }
+
+    fn advance(&mut self, fresh: bool, input: &SupervisorInput, recoverable: bool) {
         use SupervisorState as S;
+        let fb = input.feedback;
         let v_ref = self.reference_velocity();
         match self.state {
-            S::Parked | S::Fault => {
+            S::Parked | S::Stopped | S::Fault => {
                 // Commanded = where the platform is, so enabling is bumpless.
                 if let Some(fb) = fb {
                     self.filter.reset(fb.actual_leg_m, &self.hard);
                 }
-                let can_engage =
-                    self.state == S::Parked && self.engage_requested && fresh && fb.is_some();
-                if can_engage {
+                if self.state == S::Fault {
+                    if !recoverable {
+                        return;
+                    }
+                    self.clear_fault();
+                    if self.engage_requested && !fresh {
+                        // Upstream still silent: park from where the drives
+                        // stopped; re-engage when frames return.
+                        self.enabling_frames = 0;
+                        self.go(S::Parking);
+                        return;
+                    }
+                    self.go(self.at_rest_state());
+                }
+                if self.state == S::Stopped && fb.is_some() {
+                    // Stopped at the park pose (a recovery, a reset) is parked.
+                    self.go(self.at_rest_state());
+                }
+                if self.engage_requested && fresh && fb.is_some() {
                     self.enabling_frames = 0;
                     self.go(S::Engaging);
                 }
@@ -351,15 +505,7 @@ impl Supervisor {
                     self.track_hold();
                     return;
                 }
-                if !self.drives_ready(fb) {
-                    self.enabling_frames += 1;
-                    if self.enabling_frames as f64 * FRAME_PERIOD_S > self.cfg.enable_timeout_s {
-                        self.latch(SupervisorFault::EnableTimeout);
-                    }
-                    // Hold the actual position while the drives power up.
-                    if let Some(fb) = fb {
-                        self.filter.reset(fb.actual_leg_m, &self.hard);
-                    }
+                if self.wait_for_drives(fb) {
                     return;
                 }
                 let target = self.target.unwrap_or(self.park_legs);
@@ -409,9 +555,16 @@ impl Supervisor {
                 if fresh && self.engage_requested {
                     self.go(S::Engaging);
                     self.enabling_frames = 0;
+                    if self.wait_for_drives(fb) {
+                        return;
+                    }
                     let target = self.target.unwrap_or(self.park_legs);
                     let track = self.engage_tracking();
                     self.step_counted(&target, &v_ref, &track, false);
+                    return;
+                }
+                // From stopped the drives must come up first.
+                if self.wait_for_drives(fb) {
                     return;
                 }
                 self.track_park();
@@ -488,6 +641,23 @@ impl Supervisor {
         }
     }
 
+    /// While the drives are not yet "operation enabled" after an enable
+    /// request: hold the filter at the actual legs, count the frames, latch
+    /// an enable timeout past `enable_timeout_s`. True while waiting.
+    fn wait_for_drives(&mut self, fb: Option<&ServoFeedback>) -> bool {
+        if self.drives_ready(fb) {
+            return false;
+        }
+        self.enabling_frames += 1;
+        if self.enabling_frames as f64 * FRAME_PERIOD_S > self.cfg.enable_timeout_s {
+            self.latch(SupervisorFault::EnableTimeout);
+        }
+        if let Some(fb) = fb {
+            self.filter.reset(fb.actual_leg_m, &self.hard);
+        }
+        true
+    }
+
     fn drives_ready(&self, fb: Option<&ServoFeedback>) -> bool {
         self.drives_enabled
             && fb.is_some_and(|fb| {
@@ -509,9 +679,14 @@ impl Supervisor {
         )
     }
 
+    /// Latch `code`; the operator's engage request survives only a fault
+    /// that may recover by itself.
     fn latch(&mut self, code: SupervisorFault) {
         self.fault = code;
-        self.engage_requested = false;
+        if self.recovery() != Some(Recovery::Auto) {
+            self.engage_requested = false;
+        }
+        self.drives_ready_before = false;
         self.go(SupervisorState::Fault);
     }
 
@@ -521,6 +696,30 @@ impl Supervisor {
             self.transitions += 1;
         }
     }
+}
+
+/// The first axis with a drive fault other than a command timeout.
+fn physical_fault(fb: &ServoFeedback) -> Option<AxisFaultInfo> {
+    (0..6)
+        .find(|&i| fb.fault_code[i] != 0 && fb.fault_code[i] != DRIVE_FAULT_COMMAND_TIMEOUT)
+        .or_else(|| {
+            // The fault bit without a code: treat as physical.
+            (0..6).find(|&i| fb.fault_code[i] == 0 && fb.statusword[i] & SW_FAULT != 0)
+        })
+        .map(|i| AxisFaultInfo {
+            axis: i as u8 + 1,
+            code: fb.fault_code[i],
+        })
+}
+
+/// The first axis that quick-stopped on a command timeout.
+fn timeout_fault(fb: &ServoFeedback) -> Option<AxisFaultInfo> {
+    (0..6)
+        .find(|&i| fb.fault_code[i] == DRIVE_FAULT_COMMAND_TIMEOUT)
+        .map(|i| AxisFaultInfo {
+            axis: i as u8 + 1,
+            code: fb.fault_code[i],
+        })
 }
 
 fn legs_in(legs: &[f64; 6], hard: &HardLimits) -> bool {

@@ -1,7 +1,7 @@
 //! [`ServoDrives`]: the six axes, the coupled load and the actual pose.
 
 use hexacue_common::config::servo::ServoConfig;
-use hexacue_common::wire::ServoFeedback;
+use hexacue_common::wire::{ServoFeedback, ENABLE_ON, ENABLE_RESET};
 use hexacue_common::Pose;
 use hexacue_kinematics::StewartPlatform;
 use nalgebra::Vector6;
@@ -294,17 +294,28 @@ impl ServoDrives {
             .all(|a| a.state() == DriveState::OperationEnabled)
     }
 
-    /// Follow a leg command's enable request: enabling resets drives in
-    /// fault and walks every axis through the CiA 402 start-up to
-    /// "operation enabled"; disabling switches them off ("switch on
-    /// disabled"; a drive in fault stays there). A no-op when already there.
-    pub fn follow_enable(&mut self, enable: bool) {
+    /// Follow a leg command's enable request
+    /// ([`LegCommand::enable`](hexacue_common::wire::LegCommand)): `ENABLE_ON`
+    /// walks every axis through the CiA 402 start-up to "operation enabled"
+    /// (a drive in fault stays in fault); `ENABLE_RESET` first resets the
+    /// drives' faults (the fault-reset edge); `ENABLE_OFF` switches them off
+    /// ("switch on disabled"; a drive in fault stays there). A no-op when
+    /// already there.
+    pub fn follow_enable(&mut self, code: u32) {
+        let (enable, reset) = match code {
+            ENABLE_ON => (true, false),
+            ENABLE_RESET => (true, true),
+            _ => (false, false),
+        };
         let any = |d: &ServoDrives, f: fn(DriveState) -> bool| (0..6).any(|i| f(d.axis(i).state()));
         if enable {
             if self.all_enabled() {
                 return;
             }
             if any(self, |s| s == DriveState::Fault) {
+                if !reset {
+                    return;
+                }
                 self.reset_faults();
             }
             for cw in [

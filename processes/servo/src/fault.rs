@@ -59,7 +59,7 @@ impl DriveFault {
             DriveFault::DcBusUndervoltage => 0x3220,
             DriveFault::DcBusOvervoltage => 0x3210,
             // 0x8130 life guard / heartbeat error (communication timeout).
-            DriveFault::CommandTimeout => 0x8130,
+            DriveFault::CommandTimeout => hexacue_common::wire::DRIVE_FAULT_COMMAND_TIMEOUT,
         }
     }
 

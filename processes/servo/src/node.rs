@@ -6,14 +6,15 @@
 //! command and otherwise at least once per frame, so it keeps running when
 //! commands stop — the drives' own command watchdog then quick-stops them.
 //! The platform starts resting at the supervisor's park pose, drives
-//! disabled, brakes closed. The drives are enabled while the leg command
-//! asks for it (`enable = 1`; a drive in fault is reset on that request)
-//! and disabled when it stops asking.
+//! disabled, brakes closed. The drives follow the leg command's enable
+//! request (`ServoDrives::follow_enable`: on, reset-and-on, off).
 
 use anyhow::Context;
 use hexacue_common::config::Config;
 use hexacue_common::constants::{FRAME_PERIOD_NS, FRAME_PERIOD_S};
-use hexacue_common::wire::{FrameHeader, LegCommand, ProcessState, ServoFeedback, StageKind};
+use hexacue_common::wire::{
+    FrameHeader, LegCommand, ProcessState, ServoFeedback, StageKind, ENABLE_OFF,
+};
 use hexacue_kinematics::StewartPlatform;
 use hexacue_runtime::deadline::LinkDeadline;
 use hexacue_runtime::ports::{FramePublisher, FrameSubscriber};
@@ -96,9 +97,8 @@ impl ServoNode {
         self.last_step = woke;
         self.drives.advance(elapsed_s);
         if let Some(c) = &cmd {
-            let enable = c.value.enable == 1;
-            self.drives.follow_enable(enable);
-            if enable {
+            self.drives.follow_enable(c.value.enable);
+            if c.value.enable != ENABLE_OFF {
                 self.drives.set_setpoint(&c.value.leg_length_m);
             }
             if c.fresh {

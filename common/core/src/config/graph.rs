@@ -63,6 +63,52 @@ pub struct SupervisorConfig {
     /// The drives must report "operation enabled" within this after an
     /// engage, s.
     pub enable_timeout_s: f64,
+    /// What the supervisor does by itself after each recoverable fault.
+    pub recovery: RecoveryConfig,
+}
+
+/// What the supervisor does after a fault of a recoverable class.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Recovery {
+    /// Clear the fault by itself once its cause is gone (frames and
+    /// feedback flowing again, no physical drive fault), then re-engage from
+    /// where the platform is if the operator had it engaged.
+    Auto,
+    /// Stay in fault until `hexacue ctl reset`.
+    Latch,
+}
+
+/// `[graph.supervisor.recovery]`: recovery per fault class. Faults that
+/// signal a physical problem (a drive's overcurrent, overload, following
+/// error, end of stroke, DC bus; the supervisor's own following-error
+/// backstop) and the e-stop are always latched until `hexacue ctl reset`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecoveryConfig {
+    /// A drive quick-stopped because its setpoints stopped arriving (CiA 301
+    /// code 0x8130: a host stall, a restarted kinematics process).
+    pub drive_timeout: Recovery,
+    /// The servo feedback stopped while the drives were enabled (the servo
+    /// process died or hung).
+    pub feedback_lost: Recovery,
+    /// The drives did not report "operation enabled" in time after an engage.
+    pub enable_timeout: Recovery,
+}
+
+impl Default for RecoveryConfig {
+    fn default() -> Self {
+        RecoveryConfig {
+            // A timeout means the host, not the machine, stopped: nothing is
+            // wrong with the platform once setpoints flow again.
+            drive_timeout: Recovery::Auto,
+            // The servo process is restarted by the launcher and resumes
+            // from the platform's last state.
+            feedback_lost: Recovery::Auto,
+            // Drives that refuse to enable need a look.
+            enable_timeout: Recovery::Latch,
+        }
+    }
 }
 
 /// `[graph.supervisor.park_pose]`: where the platform rests when parked,
@@ -175,6 +221,7 @@ impl Default for SupervisorConfig {
             following_error_max_m: 0.02,
             // CiA 402 power-up of the emulated drives takes a few frames.
             enable_timeout_s: 2.0,
+            recovery: RecoveryConfig::default(),
         }
     }
 }

@@ -5,7 +5,10 @@
 
 use hexacue_common::config::Config;
 use hexacue_common::constants::FRAME_PERIOD_S;
-use hexacue_common::wire::{ControlCommand, ServoFeedback, SupervisorFault, SupervisorState as S};
+use hexacue_common::wire::{
+    ControlCommand, ServoFeedback, SupervisorFault, SupervisorState as S,
+    DRIVE_FAULT_COMMAND_TIMEOUT,
+};
 use hexacue_common::Pose;
 use proptest::prelude::*;
 
@@ -44,8 +47,17 @@ impl Rig {
         }
     }
 
+    /// A rig resting at the park pose.
+    fn at_park() -> Rig {
+        let mut rig = Rig::new();
+        rig.actual = *rig.sup.park_legs();
+        rig
+    }
+
     fn feedback(&self) -> ServoFeedback {
-        let sw = if self.enabled_frames >= 2 {
+        let sw = if self.fault_code != 0 {
+            0x0008
+        } else if self.enabled_frames >= 2 {
             0x0027
         } else {
             0x0040
@@ -69,7 +81,12 @@ impl Rig {
             feedback_lost: !self.feedback,
         };
         let out = self.sup.check(&input);
-        if out.enable {
+        // A drive's command timeout clears on a fault-reset request (a
+        // physical fault does not, in this rig).
+        if out.reset && self.fault_code == DRIVE_FAULT_COMMAND_TIMEOUT {
+            self.fault_code = 0;
+        }
+        if out.enable && self.fault_code == 0 {
             self.enabled_frames += 1;
             if self.enabled_frames > 2 {
                 self.actual = out.legs_m;
@@ -149,8 +166,31 @@ fn ride(k: usize) -> Pose {
 }
 
 #[test]
-fn starts_parked_and_engages_to_running_then_follows_the_command() {
+fn parked_only_at_the_park_pose_else_stopped() {
+    // Before any feedback nobody knows where the platform is.
     let mut rig = Rig::new();
+    assert_eq!(rig.sup.state(), S::Stopped);
+    // At neutral, drives off: stopped, not parked.
+    rig.run(5, |k| Some(ride(k)));
+    assert_eq!(rig.sup.state(), S::Stopped);
+    assert!(rig.outputs.iter().all(|o| !o.enable));
+    // A park from there ramps to the park pose, then it is parked.
+    rig.sup.control(ControlCommand::Park);
+    assert_eq!(rig.sup.state(), S::Parking);
+    rig.run(2000, |k| Some(ride(k)));
+    assert_eq!(rig.sup.state(), S::Parked);
+    assert!(!rig.outputs.last().expect("frames").enable);
+    rig.assert_limits();
+    // A rig that rests at the park pose is parked from its first feedback.
+    let mut rig = Rig::at_park();
+    rig.frame(None);
+    assert_eq!(rig.sup.state(), S::Parked);
+}
+
+#[test]
+fn starts_parked_and_engages_to_running_then_follows_the_command() {
+    let mut rig = Rig::at_park();
+    rig.frame(Some(ride(0)));
     assert_eq!(rig.sup.state(), S::Parked);
     // Parked: nothing moves, drives off, however long commands arrive.
     rig.run(50, |k| Some(ride(k)));
@@ -319,10 +359,120 @@ fn estop_latches_a_fault_that_needs_a_reset() {
     assert_eq!(rig.sup.control(ControlCommand::Engage).accepted, 0);
     rig.run(10, |k| Some(ride(k)));
     assert_eq!(rig.sup.state(), S::Fault);
+    // The reset tells the truth: the platform stands where the e-stop left
+    // it, not at the park pose.
     let r = rig.sup.control(ControlCommand::Reset);
-    assert_eq!(r.state, S::Parked.code());
+    assert_eq!(r.state, S::Stopped.code());
     assert_eq!(rig.sup.fault(), SupervisorFault::None);
     rig.engage_and_run(|k| Some(ride(k)));
+}
+
+#[test]
+fn a_drive_timeout_is_recovered_by_itself_from_where_the_platform_stopped() {
+    let mut rig = Rig::new();
+    rig.engage_and_run(|k| Some(ride(k)));
+    rig.run(50, |k| Some(ride(k + 100)));
+    // Axis 4 quick-stops on a command timeout (a host stall).
+    rig.fault_code = DRIVE_FAULT_COMMAND_TIMEOUT;
+    let out = rig.frame(Some(ride(151)));
+    assert_eq!(
+        (out.state, rig.sup.fault()),
+        (S::Fault, SupervisorFault::DriveTimeout)
+    );
+    let info = rig.sup.axis_fault().expect("the axis is named");
+    assert_eq!(info.code, DRIVE_FAULT_COMMAND_TIMEOUT);
+    assert!(!out.enable);
+    // Frames and feedback flow: it re-engages (asking for a fault reset)
+    // and runs again, without an operator.
+    let mut reset_asked = false;
+    for k in 0..500 {
+        let out = rig.frame(Some(ride(152 + k)));
+        reset_asked |= out.reset;
+        if out.state == S::Running {
+            break;
+        }
+    }
+    assert!(reset_asked);
+    assert_eq!(rig.sup.state(), S::Running);
+    assert_eq!(rig.sup.fault(), SupervisorFault::None);
+    rig.assert_limits();
+}
+
+#[test]
+fn a_drive_timeout_with_upstream_silent_parks_then_reengages_when_frames_return() {
+    let mut rig = Rig::new();
+    rig.engage_and_run(|k| Some(ride(k)));
+    rig.fault_code = DRIVE_FAULT_COMMAND_TIMEOUT;
+    rig.frame(None);
+    assert_eq!(rig.sup.fault(), SupervisorFault::DriveTimeout);
+    rig.run(1500, |_| None);
+    assert_eq!(rig.sup.state(), S::Parked);
+    rig.engage_and_run(|k| Some(ride(k)));
+    rig.assert_limits();
+}
+
+#[test]
+fn lost_feedback_recovers_when_the_servo_is_back() {
+    let mut rig = Rig::new();
+    rig.engage_and_run(|k| Some(ride(k)));
+    rig.feedback = false;
+    rig.enabled_frames = 0; // a restarted servo starts disabled
+    rig.frame(Some(ride(1)));
+    assert_eq!(rig.sup.fault(), SupervisorFault::FeedbackLost);
+    rig.run(20, |k| Some(ride(k + 2)));
+    assert_eq!(rig.sup.state(), S::Fault);
+    rig.feedback = true;
+    rig.engage_and_run(|k| Some(ride(k + 30)));
+    rig.assert_limits();
+}
+
+#[test]
+fn physical_drive_faults_stay_latched_and_a_latch_policy_is_honoured() {
+    let mut rig = Rig::new();
+    rig.engage_and_run(|k| Some(ride(k)));
+    rig.fault_code = 0x2320; // overcurrent
+    rig.frame(Some(ride(1)));
+    assert_eq!(rig.sup.fault(), SupervisorFault::AxisFault);
+    rig.fault_code = 0; // even if the drive forgets it
+    rig.run(100, |k| Some(ride(k + 2)));
+    assert_eq!(rig.sup.state(), S::Fault);
+    assert_eq!(rig.sup.control(ControlCommand::Engage).accepted, 0);
+
+    let mut cfg = Config::default();
+    cfg.graph.supervisor.recovery.drive_timeout = hexacue_common::config::graph::Recovery::Latch;
+    let platform = StewartPlatform::new(&cfg.kinematics).expect("rig");
+    let mut rig = Rig::new();
+    rig.sup = Supervisor::new(&cfg.graph, platform).expect("supervisor");
+    rig.engage_and_run(|k| Some(ride(k)));
+    rig.fault_code = DRIVE_FAULT_COMMAND_TIMEOUT;
+    rig.run(200, |k| Some(ride(k)));
+    assert_eq!(
+        (rig.sup.state(), rig.sup.fault()),
+        (S::Fault, SupervisorFault::DriveTimeout)
+    );
+}
+
+#[test]
+fn a_restarted_supervisor_mid_ride_is_stopped_and_engages_from_the_actual_legs() {
+    let mut rig = Rig::new();
+    // The platform stands where a quick stop left it, drives timed out.
+    rig.actual = Rig::new().sup.park_legs().map(|l| l + 0.06);
+    rig.fault_code = DRIVE_FAULT_COMMAND_TIMEOUT;
+    let out = rig.frame(Some(ride(0)));
+    assert_eq!(out.state, S::Stopped, "not parked, not latched");
+    let start = rig.actual;
+    rig.sup.control(ControlCommand::Engage);
+    let out = rig.frame(Some(ride(1)));
+    assert_eq!(out.state, S::Engaging);
+    assert!(out.reset);
+    for i in 0..6 {
+        assert!(
+            (out.legs_m[i] - start[i]).abs() < 1e-12,
+            "no step on leg {i}"
+        );
+    }
+    rig.engage_and_run(|k| Some(ride(k + 2)));
+    rig.assert_limits();
 }
 
 #[test]
