@@ -10,6 +10,7 @@
 pub mod dynamics;
 mod error;
 pub mod graph;
+pub mod input;
 pub mod kinematics;
 pub mod servo;
 pub mod sim;
@@ -37,6 +38,8 @@ pub struct Config {
     pub sim: sim::SimConfig,
     /// Multi-process graph runtime and safety supervisor.
     pub graph: graph::GraphConfig,
+    /// Input sources (scenario, joystick, OutSim) and the visual-system link.
+    pub input: input::InputConfig,
 }
 
 impl Config {
@@ -90,6 +93,7 @@ impl Config {
         self.servo.validate()?;
         self.sim.validate()?;
         self.graph.validate()?;
+        self.input.validate()?;
         Ok(())
     }
 
@@ -244,6 +248,22 @@ mod tests {
             msg.contains("kinematics.leg_min_m") && msg.contains("true"),
             "{msg}"
         );
+    }
+
+    #[test]
+    fn input_section_loads_and_names_keys() {
+        let cfg = Config::from_toml_str(
+            "[input]\nsource = \"outsim\"\n[input.outsim]\nallowed_sources = [\"127.0.0.1\", \"::1\"]\n",
+        )
+        .expect("valid input section");
+        assert_eq!(cfg.input.source, input::SourceKind::Outsim);
+        assert_eq!(cfg.input.outsim.allowed_addrs().len(), 2);
+        let err = Config::load(None, &["input.source=\"wheel\"".into()]).unwrap_err();
+        assert!(err.to_string().contains("input.source"), "{err}");
+        let err = Config::load(None, &["input.joystick.bogus=1".into()]).unwrap_err();
+        assert!(err.to_string().contains("bogus"), "{err}");
+        let err = Config::load(None, &["input.outsim.bind=\"0.0.0.0\"".into()]).unwrap_err();
+        assert!(err.to_string().contains("input.outsim.bind"), "{err}");
     }
 
     #[test]

@@ -8,6 +8,14 @@
 //! or read from a CSV file. [`Scenario::sample`] is allocation-free, so the
 //! real-time input reader calls it every frame.
 //!
+//!
+//! Live sources sit in [`source`]: each implements [`source::Source`], polled
+//! once per 20 ms frame — [`source::ScenarioSource`] (a scenario in real
+//! time), [`source::JoystickSource`] (a Linux `js_event` device) and
+//! [`source::OutSimSource`] (game telemetry over UDP, resampled and guarded
+//! against game nonsense by [`source::MotionGuard`]). [`visual`] encodes the
+//! visual-system link's datagrams, [`udp_sink::UdpSink`] sends them.
+//!
 //! ```
 //! use hexacue_common::config::Config;
 //! use hexacue_input::{Scenario, ScenarioFrame};
@@ -18,5 +26,8 @@
 mod builtin;
 mod csv;
 mod scenario;
+pub mod source;
+pub mod udp_sink;
+pub mod visual;
 
 pub use scenario::{Scenario, ScenarioError, ScenarioFrame, ScenarioKind, BUILTIN_NAMES};
