@@ -13,8 +13,9 @@
 //!    four are discontinuities after which `resume_packets` consecutive
 //!    consistent packets are needed before the telemetry is used again;
 //! 3. a fresh sample joins the frame's mean (a 20 ms box filter that
-//!    resamples the game's 60–100 Hz to 50 Hz; pose and speed come from the
-//!    newest sample).
+//!    resamples the game's 60–100 Hz to 50 Hz). Position and attitude (for
+//!    the visual system) follow every well-formed, non-zero sample, nonsense
+//!    or not: a car reset to the pits is shown in the pits.
 //!
 //! Per frame: with fresh samples the output follows them (blending in over
 //! `blend_s` after a loss); without, it holds the last value until
@@ -222,7 +223,6 @@ pub struct MotionGuard {
     sum_w: [f64; 3],
     sum_speed: f64,
     fresh: u32,
-    newest: MotionSample,
     last_fresh_ns: u64,
     live: Channels,
     mode: Mode,
@@ -244,7 +244,6 @@ impl MotionGuard {
             sum_w: [0.0; 3],
             sum_speed: 0.0,
             fresh: 0,
-            newest: MotionSample::default(),
             last_fresh_ns: 0,
             live: Channels::rest(),
             mode: Mode::NoSignal,
@@ -284,6 +283,10 @@ impl MotionGuard {
             self.resync = true;
             return false;
         }
+        // The pose (for the visual system) follows the game even through
+        // nonsense: a car reset to the pits is shown in the pits.
+        self.pose.position_m = s.position_m;
+        self.pose.attitude_rad = s.attitude_rad;
         let Some(p) = self.prev else {
             self.start_chain(s);
             return self.chain_ready(s, now_ns);
@@ -351,7 +354,6 @@ impl MotionGuard {
         }
         self.sum_speed += s.speed_mps;
         self.fresh += 1;
-        self.newest = *s;
         self.last_fresh_ns = now_ns;
         true
     }
@@ -366,8 +368,6 @@ impl MotionGuard {
                 w: self.sum_w.map(|v| v / n),
                 speed: self.sum_speed / n,
             };
-            self.pose.position_m = self.newest.position_m;
-            self.pose.attitude_rad = self.newest.attitude_rad;
             self.sum_f = [0.0; 3];
             self.sum_w = [0.0; 3];
             self.sum_speed = 0.0;
