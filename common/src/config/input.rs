@@ -292,7 +292,11 @@ impl AxisConfig {
             "an axis number from 0 to 255, or -1 (not mapped)",
         )?;
         let raw = -32768..=32767;
-        for (name, v) in [("min", self.min), ("center", self.center), ("max", self.max)] {
+        for (name, v) in [
+            ("min", self.min),
+            ("center", self.center),
+            ("max", self.max),
+        ] {
             check(
                 &k(name),
                 v,
@@ -418,7 +422,12 @@ impl OutSimConfig {
             0.1,
             100.0,
         )?;
-        check_range(&format!("{p}.speed_max_mps"), self.speed_max_mps, 1.0, 1000.0)?;
+        check_range(
+            &format!("{p}.speed_max_mps"),
+            self.speed_max_mps,
+            1.0,
+            1000.0,
+        )?;
         check_range(&format!("{p}.teleport_m"), self.teleport_m, 0.01, 1000.0)?;
         check_range(
             &format!("{p}.velocity_jump_mps2"),
@@ -499,7 +508,12 @@ mod tests {
         let b = c.outsim.bind_addr().expect("bind parses");
         assert!(b.ip().is_loopback());
         assert_eq!(c.outsim.allowed_addrs(), vec![IpAddr::from([127, 0, 0, 1])]);
-        assert!(c.visual.vehicle_pose_addr().expect("addr").ip().is_loopback());
+        assert!(c
+            .visual
+            .vehicle_pose_addr()
+            .expect("addr")
+            .ip()
+            .is_loopback());
     }
 
     #[test]

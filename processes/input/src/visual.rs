@@ -84,7 +84,13 @@ impl VehiclePose {
 
     /// Encode into `out`.
     pub fn encode(&self, out: &mut [u8; VEHICLE_POSE_LEN]) {
-        header(out, VEHICLE_POSE_MAGIC, VEHICLE_POSE_LEN, self.seq, self.time_ns);
+        header(
+            out,
+            VEHICLE_POSE_MAGIC,
+            VEHICLE_POSE_LEN,
+            self.seq,
+            self.time_ns,
+        );
         let v = [
             self.position_m[0],
             self.position_m[1],
@@ -125,7 +131,13 @@ pub struct PlatformPose {
 impl PlatformPose {
     /// Encode into `out`.
     pub fn encode(&self, out: &mut [u8; PLATFORM_POSE_LEN]) {
-        header(out, PLATFORM_POSE_MAGIC, PLATFORM_POSE_LEN, self.seq, self.time_ns);
+        header(
+            out,
+            PLATFORM_POSE_MAGIC,
+            PLATFORM_POSE_LEN,
+            self.seq,
+            self.time_ns,
+        );
         put_f64s(&mut out[HEADER_LEN..], &self.pose.to_array());
     }
 

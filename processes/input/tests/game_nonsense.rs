@@ -73,9 +73,7 @@ impl Run {
         let mut dw: f64 = 0.0;
         for w in self.out.windows(2) {
             for k in 0..3 {
-                df = df.max(
-                    (w[1].0.specific_force_mps2[k] - w[0].0.specific_force_mps2[k]).abs(),
-                );
+                df = df.max((w[1].0.specific_force_mps2[k] - w[0].0.specific_force_mps2[k]).abs());
                 dw = dw.max(
                     (w[1].0.angular_velocity_rad_s[k] - w[0].0.angular_velocity_rad_s[k]).abs(),
                 );
@@ -87,7 +85,9 @@ impl Run {
 
 fn at_rest(m: &VehicleMotion) -> bool {
     let f = m.specific_force_mps2;
-    f[0].abs() < 1e-6 && f[1].abs() < 1e-6 && (f[2] - GRAVITY_MPS2).abs() < 1e-6
+    f[0].abs() < 1e-6
+        && f[1].abs() < 1e-6
+        && (f[2] - GRAVITY_MPS2).abs() < 1e-6
         && m.angular_velocity_rad_s.iter().all(|w| w.abs() < 1e-9)
 }
 
@@ -234,10 +234,7 @@ fn all_zero_packets_rest_then_resume() {
         start(r, &car, &mut t);
         let zero = OutSimPacket::default();
         for i in 0..100 {
-            r.frame(&[OutSimPacket {
-                time_ms: i,
-                ..zero
-            }]);
+            r.frame(&[OutSimPacket { time_ms: i, ..zero }]);
         }
         assert!(r.counters.anomaly(Anomaly::AllZero) >= 100);
         assert!(at_rest(&r.last().0));
@@ -269,7 +266,10 @@ fn teleport_to_the_pits_rests_and_resumes_at_standstill() {
         assert!(r.counters.anomaly(Anomaly::Teleport) >= 1);
         assert!(r.flags_seen(n) & SourceFlags::RESYNC != 0);
         assert!(at_rest(&r.last().0), "{:?}", r.last().0);
-        assert!((r.last().0.position_m[1] - 150.0).abs() < 1e-3, "pose follows");
+        assert!(
+            (r.last().0.position_m[1] - 150.0).abs() < 1e-3,
+            "pose follows"
+        );
     });
 }
 

@@ -105,7 +105,10 @@ fn fifo_events_map_then_close_is_neutral_then_reopen_resumes() {
     // The initial state as the kernel reports it, then half left, 3/4 pedal.
     let mut init = JsEvent::axis(0, 0);
     init.kind |= JS_EVENT_INIT;
-    write_events(&mut w, &[init, JsEvent::axis(0, -16384), JsEvent::axis(1, -24575)]);
+    write_events(
+        &mut w,
+        &[init, JsEvent::axis(0, -16384), JsEvent::axis(1, -24575)],
+    );
     // Write one event split over two writes: the reader keeps the partial one.
     let b = JsEvent::axis(0, -32767).to_bytes();
     let f = poll_until(&mut src, &mut now, |f| f.counters.accepted == 3);
@@ -113,7 +116,11 @@ fn fifo_events_map_then_close_is_neutral_then_reopen_resumes() {
     assert_eq!(f.flags.0, 0);
     let x: f64 = (16384.0 / 32767.0 - 0.05) / 0.95;
     let steer = ((0.7 * x + 0.3 * x * x * x) * cfg.steer_max_deg).to_radians();
-    assert!((d.steer_rad - steer).abs() < 1e-9, "{} vs {steer}", d.steer_rad);
+    assert!(
+        (d.steer_rad - steer).abs() < 1e-9,
+        "{} vs {steer}",
+        d.steer_rad
+    );
     let pedal = (24575.0 / 32767.0 - 0.05) / 0.95 * cfg.pedal_torque_max_nm;
     assert!((d.pedal_torque_nm - pedal).abs() < 1e-9);
     assert_eq!(d.brake, 0.0);
@@ -146,7 +153,9 @@ fn fifo_events_map_then_close_is_neutral_then_reopen_resumes() {
 
     // The writer goes away: end of file → device lost, safe neutral.
     drop(w);
-    let f = poll_until(&mut src, &mut now, |f| f.flags.has(SourceFlags::DEVICE_LOST));
+    let f = poll_until(&mut src, &mut now, |f| {
+        f.flags.has(SourceFlags::DEVICE_LOST)
+    });
     let d = driver(&f);
     assert_eq!((d.steer_rad, d.pedal_torque_nm, d.brake), (0.0, 0.0, 1.0));
     assert!(f.flags.has(SourceFlags::NEUTRAL));
@@ -155,12 +164,17 @@ fn fifo_events_map_then_close_is_neutral_then_reopen_resumes() {
     // A writer again: re-opened at the interval; neutral until the first
     // event, then live again.
     let mut w = open_writer(&path);
-    let f = poll_until(&mut src, &mut now, |f| !f.flags.has(SourceFlags::DEVICE_LOST));
+    let f = poll_until(&mut src, &mut now, |f| {
+        !f.flags.has(SourceFlags::DEVICE_LOST)
+    });
     assert!(f.flags.has(SourceFlags::NO_SIGNAL | SourceFlags::NEUTRAL));
     assert!(f.counters.reopens >= 1);
     write_events(&mut w, &[JsEvent::axis(1, -32767)]);
     let f = poll_until(&mut src, &mut now, |f| f.flags.0 == 0);
     let d = driver(&f);
     assert!((d.pedal_torque_nm - cfg.pedal_torque_max_nm).abs() < 1e-9);
-    assert_eq!(d.steer_rad, 0.0, "state was reset on loss; axis 0 not reported yet");
+    assert_eq!(
+        d.steer_rad, 0.0,
+        "state was reset on loss; axis 0 not reported yet"
+    );
 }

@@ -261,7 +261,10 @@ mod tests {
         let c = JoystickConfig::default();
         let m = JoystickMapping::new(&c);
         // Stick left (negative X) steers left (positive); forward (negative Y) pedals.
-        let d = m.driver_input(&state_with(&[JsEvent::axis(0, -32767), JsEvent::axis(1, -32767)]));
+        let d = m.driver_input(&state_with(&[
+            JsEvent::axis(0, -32767),
+            JsEvent::axis(1, -32767),
+        ]));
         assert!((d.steer_rad - c.steer_max_deg.to_radians()).abs() < 1e-9);
         assert!((d.pedal_torque_nm - c.pedal_torque_max_nm).abs() < 1e-9);
         assert_eq!(d.brake, 0.0);
@@ -269,7 +272,10 @@ mod tests {
         let d = m.driver_input(&state_with(&[JsEvent::axis(1, 32767)]));
         assert_eq!((d.pedal_torque_nm, d.brake), (0.0, 1.0));
         // Nothing reported: straight, no torque, no brake.
-        assert_eq!(m.driver_input(&JoystickState::default()), DriverInput::default());
+        assert_eq!(
+            m.driver_input(&JoystickState::default()),
+            DriverInput::default()
+        );
     }
 
     #[test]
@@ -279,7 +285,10 @@ mod tests {
             ..JoystickConfig::default()
         };
         let m = JoystickMapping::new(&c);
-        let d = m.driver_input(&state_with(&[JsEvent::axis(1, -32767), JsEvent::button(3, true)]));
+        let d = m.driver_input(&state_with(&[
+            JsEvent::axis(1, -32767),
+            JsEvent::button(3, true),
+        ]));
         assert_eq!((d.pedal_torque_nm, d.brake), (0.0, 1.0));
     }
 

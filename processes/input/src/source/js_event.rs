@@ -226,7 +226,9 @@ mod tests {
         button.value = 2;
         let mut n = 0;
         for e in [bad_type, both, button] {
-            n += r.feed(&e.to_bytes(), &mut c, |_| panic!("applied an invalid event"));
+            n += r.feed(&e.to_bytes(), &mut c, |_| {
+                panic!("applied an invalid event")
+            });
         }
         assert_eq!(n, 0);
         assert_eq!(c.rejected(RejectReason::EventType), 2);

@@ -181,8 +181,16 @@ impl Channels {
     fn lerp(&self, to: &Channels, w: f64) -> Channels {
         let l = |a: f64, b: f64| a + (b - a) * w;
         Channels {
-            f: [l(self.f[0], to.f[0]), l(self.f[1], to.f[1]), l(self.f[2], to.f[2])],
-            w: [l(self.w[0], to.w[0]), l(self.w[1], to.w[1]), l(self.w[2], to.w[2])],
+            f: [
+                l(self.f[0], to.f[0]),
+                l(self.f[1], to.f[1]),
+                l(self.f[2], to.f[2]),
+            ],
+            w: [
+                l(self.w[0], to.w[0]),
+                l(self.w[1], to.w[1]),
+                l(self.w[2], to.w[2]),
+            ],
             speed: l(self.speed, to.speed),
         }
     }
@@ -410,7 +418,10 @@ impl MotionGuard {
             }
             Mode::Resting { from, since_ns } => {
                 flags |= SourceFlags::STALE;
-                from.lerp(&Channels::rest(), smoothstep(elapsed(since_ns) / self.cfg.decay_s))
+                from.lerp(
+                    &Channels::rest(),
+                    smoothstep(elapsed(since_ns) / self.cfg.decay_s),
+                )
             }
         };
         if self.resync {
@@ -419,7 +430,11 @@ impl MotionGuard {
         match self.last_frame_ns {
             Some(last) => {
                 let dt = (now_ns.saturating_sub(last) as f64 * 1e-9).min(MAX_FRAME_STEP_S);
-                let mut limited = slew(&mut self.out.f, &target.f, self.cfg.force_rate_max_mps3 * dt);
+                let mut limited = slew(
+                    &mut self.out.f,
+                    &target.f,
+                    self.cfg.force_rate_max_mps3 * dt,
+                );
                 limited |= slew(
                     &mut self.out.w,
                     &target.w,

@@ -73,7 +73,9 @@ impl OutSimSource {
         Ok(OutSimSource {
             socket,
             allowed: c.allowed_addrs().iter().map(|a| a.to_canonical()).collect(),
-            expected_id: i32::try_from(c.expected_id).ok().filter(|_| c.expected_id >= 0),
+            expected_id: i32::try_from(c.expected_id)
+                .ok()
+                .filter(|_| c.expected_id >= 0),
             guard: MotionGuard::new(GuardConfig::new(c)),
             counters: SourceCounters::default(),
             buf: [0; RECV_BUF_LEN],

@@ -222,8 +222,14 @@ mod tests {
         let mut buf = [0u8; OUTSIM_LEN_WITH_ID];
         packet().encode(&mut buf);
         assert_eq!(OutSimPacket::parse(&buf[..63]), Err(RejectReason::TooShort));
-        assert_eq!(OutSimPacket::parse(&buf[..66]), Err(RejectReason::WrongLength));
-        assert_eq!(OutSimPacket::parse(&[0u8; 69]), Err(RejectReason::Oversized));
+        assert_eq!(
+            OutSimPacket::parse(&buf[..66]),
+            Err(RejectReason::WrongLength)
+        );
+        assert_eq!(
+            OutSimPacket::parse(&[0u8; 69]),
+            Err(RejectReason::Oversized)
+        );
         let mut lfst = buf;
         lfst[..4].copy_from_slice(b"LFST");
         assert_eq!(OutSimPacket::parse(&lfst), Err(RejectReason::WrongVersion));

@@ -47,7 +47,11 @@ impl Car {
                 0.0,
             ],
             vel: [(v * dir[0]) as f32, (v * dir[1]) as f32, 0.0],
-            pos: [fix(self.p0_m[0] + d * dir[0]), fix(self.p0_m[1] + d * dir[1]), 0],
+            pos: [
+                fix(self.p0_m[0] + d * dir[0]),
+                fix(self.p0_m[1] + d * dir[1]),
+                0,
+            ],
             id: None,
         }
     }

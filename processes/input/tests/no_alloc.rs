@@ -1,0 +1,208 @@
+//! The per-frame `poll` of every source, the motion guard and the visual
+//! link's encode-and-send must not allocate: a counting global allocator
+//! proves it (a separate test binary, so no other test shares the
+//! allocator). Allocations are counted per thread, so the tests may run in
+//! parallel. Inputs are prepared before counting; the counted region reads
+//! them (FIFO, socket), handles garbage, loses and re-opens the joystick.
+
+// A global allocator needs `unsafe impl`; it only forwards to `System`.
+#![allow(unsafe_code)]
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::fs::OpenOptions;
+use std::io::Write;
+use std::net::UdpSocket;
+
+use common::{Car, FRAME_NS};
+use hexacue_common::config::input::{JoystickConfig, OutSimConfig};
+use hexacue_common::config::Config;
+use hexacue_common::frames::Pose;
+use hexacue_input::source::{
+    AtEnd, GuardConfig, JoystickSource, JsEvent, MotionGuard, OutSimSource, ScenarioSource, Source,
+    SourceCounters,
+};
+use hexacue_input::udp_sink::UdpSink;
+use hexacue_input::visual::{PlatformPose, VehiclePose, PLATFORM_POSE_LEN, VEHICLE_POSE_LEN};
+use hexacue_input::Scenario;
+
+struct Counting;
+
+thread_local! {
+    // Const-initialised, no destructor: touching it never allocates.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+// Forwards to the system allocator and counts the allocations.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn count<R>(f: impl FnOnce() -> R) -> (usize, R) {
+    let before = ALLOCATIONS.with(Cell::get);
+    let r = f();
+    (ALLOCATIONS.with(Cell::get) - before, r)
+}
+
+#[test]
+fn counter_works() {
+    let (n, _) = count(|| std::hint::black_box(Box::new(1.0f64)));
+    assert!(n > 0);
+}
+
+#[test]
+fn scenario_poll_does_not_allocate() {
+    let cfg = Config::default();
+    for name in ["builtin:figure6", "builtin:sine", "builtin:step"] {
+        let mut src = ScenarioSource::new(Scenario::parse(name, &cfg).expect(name), AtEnd::Loop);
+        let (n, _) = count(|| {
+            for k in 0..5000u64 {
+                std::hint::black_box(src.poll(k * FRAME_NS));
+            }
+        });
+        assert_eq!(n, 0, "{name} allocated");
+    }
+}
+
+#[test]
+fn joystick_poll_does_not_allocate() {
+    let dir = std::env::temp_dir().join(format!("hexacue-noalloc-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path = dir.join("js0");
+    nix::unistd::mkfifo(&path, nix::sys::stat::Mode::S_IRWXU).expect("mkfifo");
+    let cfg = JoystickConfig {
+        device: path.display().to_string(),
+        reopen_interval_s: 0.0,
+        ..JoystickConfig::default()
+    };
+    let mut src = JoystickSource::new(&cfg);
+    let mut w = OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(&path)
+        .expect("writer");
+    let mut bytes = Vec::new();
+    for i in 0..300i16 {
+        bytes.extend_from_slice(&JsEvent::axis((i % 3) as u8, i * 100).to_bytes());
+        let mut bad = JsEvent::axis(0, 0);
+        bad.kind = 0x10;
+        bytes.extend_from_slice(&bad.to_bytes());
+    }
+    w.write_all(&bytes[..bytes.len() - 3]).expect("write");
+    let mut now = 0;
+    let (n, _) = count(|| {
+        for _ in 0..200 {
+            now += FRAME_NS;
+            std::hint::black_box(src.poll(now));
+        }
+    });
+    assert_eq!(n, 0, "reading events allocated");
+    assert!(src.poll(now).counters.accepted >= 300);
+    // Lose the device (EOF) and re-open it: no allocation either.
+    drop(w);
+    let (n, f) = count(|| {
+        let mut f = src.poll(now);
+        for _ in 0..20 {
+            now += FRAME_NS;
+            f = src.poll(now);
+        }
+        f
+    });
+    assert_eq!(n, 0, "losing and re-opening allocated");
+    assert!(f.counters.lost >= 1 && f.counters.reopens >= 1);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn outsim_poll_and_guard_do_not_allocate() {
+    let cfg = OutSimConfig {
+        bind: "127.0.0.1:0".into(),
+        ..OutSimConfig::default()
+    };
+    let mut src = OutSimSource::bind(&cfg).expect("bind");
+    let to = src.local_addr().expect("addr");
+    let tx = UdpSocket::bind("127.0.0.1:0").expect("tx");
+    let car = Car::new(0.3, 2.0);
+    let mut datagrams = Vec::new();
+    for k in 0..100u32 {
+        datagrams.push(car.bytes(car.t0_ms + 10 * k));
+        datagrams.push(vec![0u8; 13]);
+        datagrams.push(vec![0xffu8; 64]);
+    }
+    let mut now = 0;
+    let (n, _) = count(|| {
+        for chunk in datagrams.chunks(6) {
+            for d in chunk {
+                let _ = tx.send_to(d, to);
+            }
+            now += FRAME_NS;
+            std::hint::black_box(src.poll(now));
+        }
+        // Silence: hold, time out, decay.
+        for _ in 0..100 {
+            now += FRAME_NS;
+            std::hint::black_box(src.poll(now));
+        }
+    });
+    assert_eq!(n, 0, "OutSim poll allocated");
+    assert!(src.counters().accepted > 0 && src.counters().rejected_total() > 0);
+
+    let mut guard = MotionGuard::new(GuardConfig::default());
+    let mut c = SourceCounters::default();
+    let samples: Vec<_> = (0..500u32)
+        .map(|k| car.packet(car.t0_ms + 10 * k).to_sample())
+        .collect();
+    let (n, _) = count(|| {
+        for (k, s) in samples.iter().enumerate() {
+            let t = k as u64 * FRAME_NS / 2;
+            guard.offer(s, t, &mut c);
+            if k % 2 == 1 {
+                std::hint::black_box(guard.frame(t, &mut c));
+            }
+        }
+    });
+    assert_eq!(n, 0, "guard allocated");
+}
+
+#[test]
+fn visual_link_encode_and_send_do_not_allocate() {
+    let rx = UdpSocket::bind("127.0.0.1:0").expect("rx");
+    let mut sink = UdpSink::new(rx.local_addr().expect("addr")).expect("sink");
+    let mut vbuf = [0u8; VEHICLE_POSE_LEN];
+    let mut pbuf = [0u8; PLATFORM_POSE_LEN];
+    let (n, _) = count(|| {
+        for k in 0..50u64 {
+            VehiclePose {
+                seq: k,
+                time_ns: k * FRAME_NS,
+                ..VehiclePose::default()
+            }
+            .encode(&mut vbuf);
+            sink.send(&vbuf);
+            PlatformPose {
+                seq: k,
+                time_ns: k * FRAME_NS,
+                pose: Pose::NEUTRAL,
+            }
+            .encode(&mut pbuf);
+            sink.send(&pbuf);
+            std::hint::black_box(VehiclePose::decode(&vbuf).is_ok());
+        }
+    });
+    assert_eq!(n, 0, "visual link allocated");
+    assert_eq!(sink.sent(), 100);
+}
