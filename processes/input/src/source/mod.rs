@@ -8,9 +8,11 @@
 //!
 //! One file per source: [`ScenarioSource`] (a scenario in real time),
 //! [`JoystickSource`] (a Linux `js_event` device), [`OutSimSource`] (OutSim
-//! telemetry over UDP, through the [`MotionGuard`]). A new source implements
-//! [`Source`].
+//! telemetry over UDP, through the [`MotionGuard`]); [`AnySource`] is the
+//! one `input.source` selects. A new source implements [`Source`] and gets a
+//! variant there.
 
+pub mod any;
 pub mod axis;
 pub mod joystick;
 pub mod js_event;
@@ -19,6 +21,7 @@ pub mod outsim;
 pub mod outsim_packet;
 pub mod scenario;
 
+pub use any::{AnySource, SourceError};
 pub use axis::AxisMapping;
 pub use joystick::{JoystickMapping, JoystickSource};
 pub use js_event::{JsEvent, JsEventReader, JS_EVENT_AXIS, JS_EVENT_BUTTON, JS_EVENT_INIT};
