@@ -22,6 +22,9 @@ pub enum SourceError {
 }
 
 /// One of the built-in sources.
+// Built once per process and polled in place; the size difference (fixed
+// receive buffers) costs nothing, a box would only add an indirection.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 pub enum AnySource {
     /// `input.source = "scenario"`.
