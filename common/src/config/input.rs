@@ -48,7 +48,20 @@ pub enum AxisMode {
     Unipolar,
 }
 
-/// `[input.joystick.<steer|pedal|brake>]`: one axis of a `js_event` stream.
+/// Which Linux interface `input.joystick.device` is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DeviceFormat {
+    /// `/dev/input/jsN`: 8-byte `js_event`s, axes −32767…32767, the current
+    /// state sent on open.
+    Js,
+    /// `/dev/input/eventN`: 24-byte `input_event`s; axis = `ABS_*` code,
+    /// button = `BTN_*` code − 0x100; device-specific ranges (calibrate
+    /// `min`/`center`/`max`); no state on open.
+    Evdev,
+}
+
+/// `[input.joystick.<steer|pedal|brake>]`: one axis of the device.
 ///
 /// Normalisation: calibrate (`min`/`center`/`max`, clamp), invert, dead zone
 /// around 0 (re-scaled so the output stays continuous), then expo
@@ -56,15 +69,17 @@ pub enum AxisMode {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AxisConfig {
-    /// Axis number of the device (`js_event.number`), 0–255; −1: not mapped.
+    /// Axis number (`js_event.number`, or the evdev `ABS_*` code), 0–255;
+    /// −1: not mapped.
     pub axis: i32,
     /// Bipolar (stick) or unipolar (pedal, trigger).
     pub mode: AxisMode,
-    /// Raw value at one end (−32767 for most devices).
+    /// Raw value at one end (−32767 for joydev; evdev ranges are the
+    /// device's, e.g. 0).
     pub min: i32,
     /// Raw value at rest (bipolar only).
     pub center: i32,
-    /// Raw value at the other end (32767 for most devices).
+    /// Raw value at the other end (32767 for joydev; e.g. 255 or 1023 on evdev).
     pub max: i32,
     /// Dead zone as a fraction of the normalised range, 0–0.5.
     pub dead_zone: f64,
@@ -80,6 +95,9 @@ pub struct AxisConfig {
 pub struct JoystickConfig {
     /// Device path (a FIFO works too, for tests).
     pub device: String,
+    /// The device's interface: "js" (`/dev/input/jsN`) or "evdev"
+    /// (`/dev/input/eventN`).
+    pub format: DeviceFormat,
     /// A lost device is re-opened this often, s.
     pub reopen_interval_s: f64,
     /// Steering angle at full steer-axis deflection, deg.
@@ -98,7 +116,8 @@ pub struct JoystickConfig {
     pub pedal: AxisConfig,
     /// Brake demand: the positive part of the mapped axis, clamped to 0–1.
     pub brake: AxisConfig,
-    /// A button (`js_event.number`) that brakes fully while pressed; −1: none.
+    /// A button (`js_event.number`, or evdev `BTN_*` code − 0x100) that
+    /// brakes fully while pressed; −1: none.
     pub brake_button: i32,
 }
 
@@ -188,6 +207,7 @@ impl Default for JoystickConfig {
         };
         JoystickConfig {
             device: "/dev/input/js0".into(),
+            format: DeviceFormat::Js,
             // Once a second: cheap (one failed open) and quick enough to
             // notice a re-plugged device.
             reopen_interval_s: 1.0,
@@ -530,6 +550,8 @@ mod tests {
         let mut c = InputConfig::default();
         c.joystick.steer.center = 40000;
         assert_eq!(err_key(&c), "input.joystick.steer.center");
+        c.joystick.steer.max = 65535;
+        c.validate().expect("evdev-sized ranges are allowed");
         let mut c = InputConfig::default();
         c.joystick.pedal.center = c.joystick.pedal.max;
         let msg = c.validate().expect_err("center at max").to_string();

@@ -178,3 +178,72 @@ fn fifo_events_map_then_close_is_neutral_then_reopen_resumes() {
         "state was reset on loss; axis 0 not reported yet"
     );
 }
+
+#[test]
+fn fifo_evdev_events_map_with_device_ranges() {
+    use hexacue_common::config::input::{AxisConfig, AxisMode, DeviceFormat};
+    use hexacue_input::source::InputEvent;
+
+    let dir = TempDir::new("evdev");
+    let path = dir.0.join("event0");
+    nix::unistd::mkfifo(&path, Mode::S_IRUSR | Mode::S_IWUSR).expect("mkfifo");
+    let d = JoystickConfig::default();
+    // A wheel-like device: ABS_X 0…1023 steers, ABS_Z 0…255 is the
+    // throttle pedal, BTN_TRIGGER (0x120 → button 32) brakes.
+    let cfg = JoystickConfig {
+        device: path.display().to_string(),
+        format: DeviceFormat::Evdev,
+        reopen_interval_s: 0.1,
+        steer: AxisConfig {
+            min: 0,
+            center: 512,
+            max: 1023,
+            dead_zone: 0.0,
+            expo: 0.0,
+            ..d.steer.clone()
+        },
+        pedal: AxisConfig {
+            axis: 2,
+            mode: AxisMode::Unipolar,
+            min: 0,
+            center: 0,
+            max: 255,
+            dead_zone: 0.0,
+            invert: false,
+            expo: 0.0,
+        },
+        brake: AxisConfig {
+            axis: -1,
+            ..d.brake.clone()
+        },
+        brake_button: 32,
+        ..d
+    };
+    let mut src = JoystickSource::new(&cfg);
+    let mut w = open_writer(&path);
+    let mut now = 0;
+    let mut bytes = Vec::new();
+    for e in [
+        InputEvent::abs(0, 512 - 256),
+        InputEvent::abs(2, 51),
+        InputEvent::default(), // EV_SYN
+    ] {
+        bytes.extend_from_slice(&e.to_bytes());
+    }
+    w.write_all(&bytes).expect("write");
+    let f = poll_until(&mut src, &mut now, |f| f.counters.accepted == 3);
+    let dr = driver(&f);
+    // Half left (inverted: raw below center steers left = positive).
+    let half = 256.0 / 512.0 * cfg.steer_max_deg;
+    assert!((dr.steer_rad - half.to_radians()).abs() < 1e-9, "{dr:?}");
+    assert!((dr.pedal_torque_nm - 0.2 * cfg.pedal_torque_max_nm).abs() < 1e-9);
+    w.write_all(&InputEvent::key(0x120, true).to_bytes())
+        .expect("write");
+    let f = poll_until(&mut src, &mut now, |f| f.counters.accepted == 4);
+    assert_eq!((driver(&f).pedal_torque_nm, driver(&f).brake), (0.0, 1.0));
+    drop(w);
+    let f = poll_until(&mut src, &mut now, |f| {
+        f.flags.has(SourceFlags::DEVICE_LOST)
+    });
+    assert_eq!(driver(&f).brake, cfg.lost_brake);
+}

@@ -36,7 +36,7 @@ impl AxisMapping {
     /// Calibrate and clamp, invert, apply the dead zone (around 0 for a
     /// bipolar axis, at the low end for a unipolar one; the rest re-scaled to
     /// stay continuous), then expo `(1 − e)·x + e·x³`.
-    pub fn map(&self, raw: i16) -> f64 {
+    pub fn map(&self, raw: i32) -> f64 {
         let r = f64::from(raw);
         if self.bipolar {
             let mut x = if r >= self.center {
@@ -123,13 +123,13 @@ mod tests {
     proptest! {
         #[test]
         fn output_bounded_and_monotonic(
-            raw in any::<i16>(), d in 0.0f64..0.5, e in 0.0f64..1.0, bip in any::<bool>()
+            raw in any::<i32>(), d in 0.0f64..0.5, e in 0.0f64..1.0, bip in any::<bool>()
         ) {
             let mode = if bip { AxisMode::Bipolar } else { AxisMode::Unipolar };
             let a = axis(mode, false, d, e);
             let y = a.map(raw);
             prop_assert!(y.is_finite() && (-1.0..=1.0).contains(&y));
-            if raw < i16::MAX {
+            if raw < i32::MAX {
                 prop_assert!(a.map(raw + 1) >= y);
             }
         }

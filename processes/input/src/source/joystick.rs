@@ -1,4 +1,5 @@
-//! A Linux joystick (`/dev/input/jsN`) as driver input.
+//! A Linux joystick (`/dev/input/jsN`, or `/dev/input/eventN` with
+//! `input.joystick.format = "evdev"`) as driver input.
 //!
 //! The device is opened `O_NONBLOCK`; each poll reads what arrived (bounded),
 //! reassembles whole `js_event`s and maps the configured axes and buttons to
@@ -15,17 +16,18 @@ use std::io::{ErrorKind, Read};
 use std::os::unix::fs::OpenOptionsExt;
 use std::path::PathBuf;
 
-use hexacue_common::config::input::JoystickConfig;
+use hexacue_common::config::input::{DeviceFormat, JoystickConfig};
 use hexacue_common::wire::DriverInput;
 
 use super::axis::AxisMapping;
+use super::evdev::EvdevReader;
 use super::js_event::{JoystickState, JsEventReader};
 use super::{OutputKind, Source, SourceCounters, SourceFlags, SourceFrame, SourceOutput};
 
 /// Reads per poll at most (each up to [`READ_BUF_LEN`] bytes): a flood of
 /// events cannot hold the frame up.
 const MAX_READS_PER_POLL: usize = 16;
-/// Read buffer, bytes (64 events).
+/// Read buffer, bytes (64 js_events, ≈ 21 evdev events).
 const READ_BUF_LEN: usize = 512;
 
 /// Steering, pedal and brake from a [`JoystickState`].
@@ -100,12 +102,35 @@ fn axis_value(a: &AxisMapping, s: &JoystickState) -> f64 {
     }
 }
 
+/// The event decoder of the device's interface.
+#[derive(Debug, Clone)]
+enum Reader {
+    Js(JsEventReader),
+    Evdev(EvdevReader),
+}
+
+impl Reader {
+    fn reset(&mut self) {
+        match self {
+            Reader::Js(r) => r.reset(),
+            Reader::Evdev(r) => r.reset(),
+        }
+    }
+
+    fn feed(&mut self, b: &[u8], c: &mut SourceCounters, s: &mut JoystickState) -> usize {
+        match self {
+            Reader::Js(r) => r.feed(b, c, |e| s.apply(e)),
+            Reader::Evdev(r) => r.feed(b, c, |e| e.apply(s)),
+        }
+    }
+}
+
 /// A joystick device as a [`Source`] of driver input.
 #[derive(Debug)]
 pub struct JoystickSource {
     path: PathBuf,
     file: Option<File>,
-    reader: JsEventReader,
+    reader: Reader,
     state: JoystickState,
     mapping: JoystickMapping,
     reopen_interval_ns: u64,
@@ -122,7 +147,10 @@ impl JoystickSource {
         JoystickSource {
             path: PathBuf::from(&c.device),
             file: None,
-            reader: JsEventReader::new(),
+            reader: match c.format {
+                DeviceFormat::Js => Reader::Js(JsEventReader::new()),
+                DeviceFormat::Evdev => Reader::Evdev(EvdevReader::new()),
+            },
             state: JoystickState::default(),
             mapping: JoystickMapping::new(c),
             reopen_interval_ns: (c.reopen_interval_s.max(0.0) * 1e9) as u64,
@@ -189,10 +217,9 @@ impl JoystickSource {
             match file.read(&mut self.buf) {
                 Ok(0) => return false,
                 Ok(n) => {
-                    let state = &mut self.state;
                     let got = self
                         .reader
-                        .feed(&self.buf[..n], &mut self.counters, |e| state.apply(e));
+                        .feed(&self.buf[..n], &mut self.counters, &mut self.state);
                     self.seen_event |= got > 0;
                     if n < READ_BUF_LEN {
                         return true;

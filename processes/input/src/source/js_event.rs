@@ -90,8 +90,8 @@ impl JsEvent {
 /// Current state of every axis and button, as the events left it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct JoystickState {
-    /// Raw axis values by number.
-    pub axes: [i16; 256],
+    /// Raw axis values by number (js_event values are i16; evdev's i32).
+    pub axes: [i32; 256],
     /// Which axes have been reported since the last reset.
     pub axis_seen: [bool; 256],
     /// Button states by number.
@@ -113,7 +113,7 @@ impl JoystickState {
     pub fn apply(&mut self, e: &JsEvent) {
         let n = usize::from(e.number);
         if e.is_axis() {
-            self.axes[n] = e.value;
+            self.axes[n] = i32::from(e.value);
             self.axis_seen[n] = true;
         } else {
             self.buttons[n] = e.value != 0;

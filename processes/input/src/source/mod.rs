@@ -14,6 +14,7 @@
 
 pub mod any;
 pub mod axis;
+pub mod evdev;
 pub mod joystick;
 pub mod js_event;
 pub mod motion_guard;
@@ -23,6 +24,7 @@ pub mod scenario;
 
 pub use any::{AnySource, SourceError};
 pub use axis::AxisMapping;
+pub use evdev::{EvdevReader, InputEvent, EV_ABS, EV_KEY, EV_SYN};
 pub use joystick::{JoystickMapping, JoystickSource};
 pub use js_event::{JsEvent, JsEventReader, JS_EVENT_AXIS, JS_EVENT_BUTTON, JS_EVENT_INIT};
 pub use motion_guard::{GuardConfig, MotionGuard, MotionSample};
@@ -119,9 +121,10 @@ pub enum RejectReason {
     OutOfRange = 6,
     /// A datagram from an address not in `input.outsim.allowed_sources`.
     Sender = 7,
-    /// A `js_event` type that is not one of button, axis (+ init).
+    /// A `js_event` type that is not one of button, axis (+ init), or an
+    /// evdev type beyond `EV_MAX`.
     EventType = 8,
-    /// A button `js_event` whose value is not 0 or 1.
+    /// A button `js_event` whose value is not 0 or 1 (evdev key: 0, 1, 2).
     ButtonValue = 9,
 }
 
