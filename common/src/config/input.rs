@@ -311,19 +311,6 @@ impl AxisConfig {
             (-1..=255).contains(&self.axis),
             "an axis number from 0 to 255, or -1 (not mapped)",
         )?;
-        let raw = -32768..=32767;
-        for (name, v) in [
-            ("min", self.min),
-            ("center", self.center),
-            ("max", self.max),
-        ] {
-            check(
-                &k(name),
-                v,
-                raw.contains(&v),
-                "a raw axis value from -32768 to 32767",
-            )?;
-        }
         match self.mode {
             AxisMode::Bipolar => {
                 check(
