@@ -266,6 +266,20 @@ mod tests {
         assert!(err.to_string().contains("input.outsim.bind"), "{err}");
     }
 
+    proptest::proptest! {
+        #[test]
+        fn arbitrary_text_never_panics(text in "[\\[\\]a-z_.=\"0-9 \n-]{0,200}") {
+            if let Ok(cfg) = Config::from_toml_str(&text) {
+                proptest::prop_assert!(cfg.validate().is_ok());
+            }
+        }
+
+        #[test]
+        fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..200)) {
+            let _ = Config::from_toml_str(&String::from_utf8_lossy(&bytes));
+        }
+    }
+
     #[test]
     fn set_unknown_section_is_named() {
         let err = Config::load(None, &["nosuch.key=1".into()]).unwrap_err();

@@ -156,6 +156,20 @@ pub(crate) fn parse(text: &str, origin: &str) -> Result<Table, ScenarioError> {
 #[cfg(test)]
 mod tests {
     use crate::scenario::{Scenario, ScenarioError, ScenarioKind};
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn arbitrary_text_never_panics(bytes in proptest::collection::vec(any::<u8>(), 0..300)) {
+            let text = String::from_utf8_lossy(&bytes);
+            let _ = Scenario::from_csv_str(&text, "p.csv");
+            // And text that starts with a valid header.
+            let with_header = format!("t_s,steer_rad,pedal_torque_nm,brake\n{text}");
+            if let Ok(s) = Scenario::from_csv_str(&with_header, "p.csv") {
+                prop_assert!(s.duration_s().is_finite());
+            }
+        }
+    }
 
     fn err_at(text: &str) -> (usize, usize, String) {
         match Scenario::from_csv_str(text, "f.csv") {
