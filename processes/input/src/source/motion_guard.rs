@@ -424,7 +424,7 @@ impl MotionGuard {
                 )
             }
         };
-        if self.resync {
+        if self.resync && self.prev.is_some() {
             flags |= SourceFlags::RESYNC;
         }
         match self.last_frame_ns {
@@ -455,5 +455,65 @@ impl MotionGuard {
             ..self.pose
         };
         (m, flags)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(t: u32, fx: f64) -> MotionSample {
+        MotionSample {
+            time_ms: t,
+            specific_force_mps2: [fx, 0.0, 9.8],
+            accel_world_mps2: [fx, 0.0, 0.0],
+            velocity_world_mps: [10.0, 0.0, 0.0],
+            position_m: [10.0 * f64::from(t) * 1e-3, 0.0, 0.0],
+            speed_mps: 10.0,
+            ..MotionSample::default()
+        }
+    }
+
+    #[test]
+    fn starts_at_rest_without_signal() {
+        let mut g = MotionGuard::new(GuardConfig::default());
+        let mut c = SourceCounters::default();
+        let (m, f) = g.frame(0, &mut c);
+        assert_eq!(m, rest_motion());
+        assert_eq!(f, SourceFlags::NO_SIGNAL);
+    }
+
+    #[test]
+    fn a_chain_needs_resume_packets_then_blends() {
+        let cfg = GuardConfig::default();
+        let mut g = MotionGuard::new(cfg);
+        let mut c = SourceCounters::default();
+        let n = cfg.resume_packets;
+        for k in 1..n {
+            assert!(
+                !g.offer(&sample(10 * k, 1.0), 0, &mut c),
+                "packet {k} too early"
+            );
+        }
+        assert!(g.offer(&sample(10 * n, 1.0), 0, &mut c));
+        let (_, f) = g.frame(20_000_000, &mut c);
+        assert!(f & SourceFlags::BLENDING != 0 && f & SourceFlags::RESYNC == 0);
+    }
+
+    #[test]
+    fn smoothstep_is_flat_at_both_ends() {
+        assert_eq!((smoothstep(-1.0), smoothstep(0.0)), (0.0, 0.0));
+        assert_eq!((smoothstep(1.0), smoothstep(2.0)), (1.0, 1.0));
+        let e = 1e-4;
+        assert!(smoothstep(e) / e < 1e-3 && (1.0 - smoothstep(1.0 - e)) / e < 1e-3);
+        assert!((smoothstep(0.5) - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn slew_limits_each_component() {
+        let mut out = [0.0, 0.0, 0.0];
+        assert!(slew(&mut out, &[1.0, -0.05, 0.0], 0.1));
+        assert_eq!(out, [0.1, -0.05, 0.0]);
+        assert!(!slew(&mut out, &[0.15, -0.05, 0.0], 0.1));
     }
 }
