@@ -10,6 +10,7 @@
 pub mod dynamics;
 mod error;
 pub mod graph;
+pub mod input;
 pub mod kinematics;
 pub mod log;
 pub mod plausibility;
@@ -43,6 +44,8 @@ pub struct Config {
     pub log: log::LogConfig,
     /// Bounds of physically plausible vehicle motion.
     pub plausibility: plausibility::PlausibilityConfig,
+    /// Input sources (scenario, joystick, OutSim) and the visual-system link.
+    pub input: input::InputConfig,
 }
 
 impl Config {
@@ -98,6 +101,7 @@ impl Config {
         self.graph.validate()?;
         self.log.validate()?;
         self.plausibility.validate()?;
+        self.input.validate()?;
         Ok(())
     }
 
@@ -252,6 +256,36 @@ mod tests {
             msg.contains("kinematics.leg_min_m") && msg.contains("true"),
             "{msg}"
         );
+    }
+
+    #[test]
+    fn input_section_loads_and_names_keys() {
+        let cfg = Config::from_toml_str(
+            "[input]\nsource = \"outsim\"\n[input.outsim]\nallowed_sources = [\"127.0.0.1\", \"::1\"]\n",
+        )
+        .expect("valid input section");
+        assert_eq!(cfg.input.source, input::SourceKind::Outsim);
+        assert_eq!(cfg.input.outsim.allowed_addrs().len(), 2);
+        let err = Config::load(None, &["input.source=\"wheel\"".into()]).unwrap_err();
+        assert!(err.to_string().contains("input.source"), "{err}");
+        let err = Config::load(None, &["input.joystick.bogus=1".into()]).unwrap_err();
+        assert!(err.to_string().contains("bogus"), "{err}");
+        let err = Config::load(None, &["input.outsim.bind=\"0.0.0.0\"".into()]).unwrap_err();
+        assert!(err.to_string().contains("input.outsim.bind"), "{err}");
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn arbitrary_text_never_panics(text in "[\\[\\]a-z_.=\"0-9 \n-]{0,200}") {
+            if let Ok(cfg) = Config::from_toml_str(&text) {
+                proptest::prop_assert!(cfg.validate().is_ok());
+            }
+        }
+
+        #[test]
+        fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..200)) {
+            let _ = Config::from_toml_str(&String::from_utf8_lossy(&bytes));
+        }
     }
 
     #[test]
