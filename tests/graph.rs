@@ -17,7 +17,8 @@ use hexacue::chain::Chain;
 use hexacue_common::config::Config;
 use hexacue_common::constants::FRAME_PERIOD_S;
 use hexacue_common::wire::{
-    status_service, DriverInput, LegCommand, PlatformCommand, ProcessStatus, SupervisorState, Topic,
+    status_service, DriverInput, LegCommand, PlatformCommand, ProcessStatus, SupervisorState,
+    Topic, ENABLE_ON,
 };
 use hexacue_common::Pose;
 use hexacue_input::Scenario;
@@ -27,31 +28,31 @@ use hexacue_runtime::graph::Graph;
 use hexacue_runtime::ports::{Frame, FramePublisher, FrameSubscriber, MONITOR_BUFFER};
 use hexacue_runtime::time::monotonic_ns;
 
-static SERIAL: Mutex<()> = Mutex::new(());
+pub(crate) static SERIAL: Mutex<()> = Mutex::new(());
 
-fn serial() -> std::sync::MutexGuard<'static, ()> {
+pub(crate) fn serial() -> std::sync::MutexGuard<'static, ()> {
     SERIAL.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-fn prefix(tag: &str) -> String {
+pub(crate) fn prefix(tag: &str) -> String {
     format!("g{}{}", std::process::id(), tag)
 }
 
-fn hexacue() -> Command {
+pub(crate) fn hexacue() -> Command {
     Command::new(env!("CARGO_BIN_EXE_hexacue"))
 }
 
 /// Kills the child (and so, by the parent-death signal, its children) when
 /// the test ends early.
-struct Watchdog(Option<Child>);
+pub(crate) struct Watchdog(pub(crate) Option<Child>);
 
 impl Watchdog {
-    fn child(&mut self) -> &mut Child {
+    pub(crate) fn child(&mut self) -> &mut Child {
         self.0.as_mut().expect("child")
     }
 
     /// Wait for exit up to `limit`; kill and fail past it.
-    fn wait(&mut self, limit: Duration) -> std::process::ExitStatus {
+    pub(crate) fn wait(&mut self, limit: Duration) -> std::process::ExitStatus {
         let end = Instant::now() + limit;
         loop {
             if let Some(st) = self.child().try_wait().expect("try_wait") {
@@ -66,7 +67,7 @@ impl Watchdog {
         }
     }
 
-    fn stderr(&mut self) -> String {
+    pub(crate) fn stderr(&mut self) -> String {
         let mut s = String::new();
         if let Some(mut e) = self.child().stderr.take() {
             let _ = e.read_to_string(&mut s);
@@ -88,7 +89,7 @@ impl Drop for Watchdog {
 
 /// Pids the launcher reported as started ("… ready (pid N)", "… restarted
 /// `x` (restart 1, pid N)").
-fn started_pids(stderr: &str) -> Vec<i32> {
+pub(crate) fn started_pids(stderr: &str) -> Vec<i32> {
     stderr
         .lines()
         .filter_map(|l| l.split("pid ").nth(1))
@@ -96,12 +97,12 @@ fn started_pids(stderr: &str) -> Vec<i32> {
         .collect()
 }
 
-fn alive(pid: i32) -> bool {
+pub(crate) fn alive(pid: i32) -> bool {
     // A zombie would still have /proc/<pid>; a reaped child has none.
     std::path::Path::new(&format!("/proc/{pid}")).exists()
 }
 
-fn summary_path(p: &str) -> PathBuf {
+pub(crate) fn summary_path(p: &str) -> PathBuf {
     std::env::temp_dir().join(format!("hexacue-{p}-summary.json"))
 }
 
@@ -209,42 +210,13 @@ fn the_default_graph_runs_end_to_end_within_limits() {
     assert!(lat["samples"].as_u64().expect("samples") >= servo * 9 / 10);
     assert!(lat["p50_ms"].as_f64().expect("p50") > 0.0);
 
-    // Every leg command within the supervisor's limits; on the 20 ms frame
-    // grid while the drives are enabled, velocity and acceleration too.
-    let rig = StewartPlatform::new(&cfg.kinematics).expect("rig");
-    let sup = &cfg.graph.supervisor;
-    let (lo, hi) = (
-        rig.leg_min_m() + sup.leg_margin_m,
-        rig.leg_max_m() - sup.leg_margin_m,
-    );
     assert!(
         leg_frames.len() as u64 >= input,
         "observer saw {} leg commands",
         leg_frames.len()
     );
-    for w in leg_frames.windows(3) {
-        for l in w[2].value.leg_length_m {
-            assert!(
-                (lo - 1e-9..=hi + 1e-9).contains(&l),
-                "leg {l} outside [{lo}, {hi}]"
-            );
-        }
-        if w.iter().all(|f| f.value.enable == 1) {
-            for i in 0..6 {
-                let v1 = (w[1].value.leg_length_m[i] - w[0].value.leg_length_m[i]) / FRAME_PERIOD_S;
-                let v2 = (w[2].value.leg_length_m[i] - w[1].value.leg_length_m[i]) / FRAME_PERIOD_S;
-                assert!(
-                    v2.abs() <= sup.leg_velocity_max_mps * (1.0 + 1e-6),
-                    "velocity {v2}"
-                );
-                let a = (v2 - v1) / FRAME_PERIOD_S;
-                assert!(
-                    a.abs() <= sup.leg_acceleration_max_mps2 * (1.0 + 1e-6),
-                    "acceleration {a}"
-                );
-            }
-        }
-    }
+    assert_legs_within_limits(&leg_frames, &cfg);
+    let rig = StewartPlatform::new(&cfg.kinematics).expect("rig");
 
     // The leg commands follow the ride: while running they are the inverse
     // kinematics of the pose command of the same frame, and they move.
@@ -298,6 +270,41 @@ fn the_default_graph_runs_end_to_end_within_limits() {
     assert!(compared >= 1, "no contiguous frames from seq 0");
     assert!(cleanup_dead_nodes(&p).expect("census").alive == 0);
     let _ = remove_unused_domain(&p);
+}
+
+/// Every leg command within the supervisor's limits; on the 20 ms frame grid
+/// while the drives follow (three consecutive `ENABLE_ON` commands), the
+/// velocity and acceleration limits too.
+pub(crate) fn assert_legs_within_limits(leg_frames: &[Frame<LegCommand>], cfg: &Config) {
+    let rig = StewartPlatform::new(&cfg.kinematics).expect("rig");
+    let sup = &cfg.graph.supervisor;
+    let (lo, hi) = (
+        rig.leg_min_m() + sup.leg_margin_m,
+        rig.leg_max_m() - sup.leg_margin_m,
+    );
+    for w in leg_frames.windows(3) {
+        for l in w[2].value.leg_length_m {
+            assert!(
+                (lo - 1e-9..=hi + 1e-9).contains(&l),
+                "leg {l} outside [{lo}, {hi}]"
+            );
+        }
+        if w.iter().all(|f| f.value.enable == ENABLE_ON) {
+            for i in 0..6 {
+                let v1 = (w[1].value.leg_length_m[i] - w[0].value.leg_length_m[i]) / FRAME_PERIOD_S;
+                let v2 = (w[2].value.leg_length_m[i] - w[1].value.leg_length_m[i]) / FRAME_PERIOD_S;
+                assert!(
+                    v2.abs() <= sup.leg_velocity_max_mps * (1.0 + 1e-6),
+                    "velocity {v2}"
+                );
+                let a = (v2 - v1) / FRAME_PERIOD_S;
+                assert!(
+                    a.abs() <= sup.leg_acceleration_max_mps2 * (1.0 + 1e-6),
+                    "acceleration {a}"
+                );
+            }
+        }
+    }
 }
 
 /// `hexacue ctl status` output.
@@ -359,7 +366,7 @@ fn child_comms(parent: u32) -> Vec<String> {
 }
 
 /// The pid of the child of `parent` running `comm` (from /proc).
-fn child_pid(parent: u32, comm: &str) -> Option<i32> {
+pub(crate) fn child_pid(parent: u32, comm: &str) -> Option<i32> {
     for e in std::fs::read_dir("/proc").ok()?.flatten() {
         let Ok(stat) = std::fs::read_to_string(e.path().join("stat")) else {
             continue;
@@ -422,7 +429,7 @@ fn a_killed_stage_is_restarted_and_sigint_parks_then_stops_cleanly() {
     let stderr = launcher.stderr();
     assert!(status.success(), "exit {status}\n{stderr}");
     assert!(stderr.contains("signal: parking"), "{stderr}");
-    assert!(stderr.contains("restarted `washout`"), "{stderr}");
+    assert!(stderr.contains("washout: restarted"), "{stderr}");
     assert!(out.contains("supervisor: final parked"), "{out}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).expect("summary json"))

@@ -58,7 +58,7 @@ fn a_process_that_crashes_at_once_is_restarted_then_given_up() {
     );
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
-    assert_eq!(e.matches("restarted `fault`").count(), 2, "{e}");
+    assert_eq!(e.matches("fault: restarted").count(), 2, "{e}");
     assert!(e.contains("exited 3 times within 60 s"), "{e}");
     assert!(took < Duration::from_secs(30), "{took:?}");
 }

@@ -4,6 +4,7 @@
 
 mod chain;
 mod cli;
+mod faults;
 mod graph;
 mod launcher;
 mod sim;

@@ -16,6 +16,13 @@ use crate::Pose;
 pub trait Topic: Copy + Default + ZeroCopySend + core::fmt::Debug + 'static {
     /// Service name suffix (the graph prefix goes in front).
     const SERVICE: &'static str;
+
+    /// This sample with every measurement NaN: what a process publishes
+    /// while a fault injection poisons its output. Types without
+    /// measurements return themselves.
+    fn poisoned(&self) -> Self {
+        *self
+    }
 }
 
 /// User header carried by every sample.
@@ -48,6 +55,14 @@ pub struct DriverInput {
 
 impl Topic for DriverInput {
     const SERVICE: &'static str = "driver_input";
+
+    fn poisoned(&self) -> Self {
+        DriverInput {
+            steer_rad: f64::NAN,
+            pedal_torque_nm: f64::NAN,
+            brake: f64::NAN,
+        }
+    }
 }
 
 /// Vehicle motion at the rider's head, from the bicycle dynamics.
@@ -71,6 +86,14 @@ pub struct VehicleMotion {
 
 impl Topic for VehicleMotion {
     const SERVICE: &'static str = "vehicle_motion";
+
+    fn poisoned(&self) -> Self {
+        VehicleMotion {
+            specific_force_mps2: [f64::NAN; 3],
+            angular_velocity_rad_s: [f64::NAN; 3],
+            ..*self
+        }
+    }
 }
 
 /// Platform pose command from the washout.
@@ -94,6 +117,17 @@ pub struct PlatformCommand {
 
 impl Topic for PlatformCommand {
     const SERVICE: &'static str = "platform_command";
+
+    fn poisoned(&self) -> Self {
+        PlatformCommand {
+            x_m: f64::NAN,
+            y_m: f64::NAN,
+            z_m: f64::NAN,
+            roll_rad: f64::NAN,
+            pitch_rad: f64::NAN,
+            yaw_rad: f64::NAN,
+        }
+    }
 }
 
 impl From<Pose> for PlatformCommand {
@@ -156,6 +190,14 @@ pub const DRIVE_FAULT_COMMAND_TIMEOUT: u16 = 0x8130;
 
 impl Topic for LegCommand {
     const SERVICE: &'static str = "leg_command";
+
+    fn poisoned(&self) -> Self {
+        LegCommand {
+            leg_length_m: [f64::NAN; 6],
+            leg_velocity_mps: [f64::NAN; 6],
+            ..*self
+        }
+    }
 }
 
 /// Feedback from the servo drives.
@@ -179,6 +221,34 @@ pub struct ServoFeedback {
 
 impl Topic for ServoFeedback {
     const SERVICE: &'static str = "servo_feedback";
+
+    fn poisoned(&self) -> Self {
+        ServoFeedback {
+            actual_leg_m: [f64::NAN; 6],
+            actual_velocity_mps: [f64::NAN; 6],
+            iq_a: [f64::NAN; 6],
+            following_error_m: [f64::NAN; 6],
+            ..*self
+        }
+    }
+}
+
+/// What the graph remembers of the servo emulator across its restarts (the
+/// graph's memory, a blackboard the launcher keeps): the platform's last
+/// physical state. The legs do not move while the drives are down, so a
+/// restarted emulator resumes from here instead of a made-up pose.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("hexacue::ServoMemory.v1")]
+#[repr(C)]
+pub struct ServoMemory {
+    /// 1 once a servo process has stored its state.
+    pub valid: u32,
+    /// Reserved, keeps the layout 8-byte aligned.
+    pub reserved: u32,
+    /// Actual leg lengths, m.
+    pub actual_leg_m: [f64; 6],
+    /// When they were stored, CLOCK_MONOTONIC, ns.
+    pub stored_ns: u64,
 }
 
 /// Periodic status of one process, published on `<prefix>/status/<name>`

@@ -7,9 +7,12 @@ use iceoryx2::port::client::RequestSendError;
 use iceoryx2::port::listener::{ListenerCreateError, ListenerWaitError};
 use iceoryx2::port::notifier::NotifierCreateError;
 use iceoryx2::port::publisher::PublisherCreateError;
+use iceoryx2::port::reader::{EntryHandleError, ReaderCreateError};
 use iceoryx2::port::subscriber::SubscriberCreateError;
+use iceoryx2::port::writer::{EntryHandleMutError, WriterCreateError};
 use iceoryx2::port::{LoanError, ReceiveError, SendError};
 use iceoryx2::prelude::SemanticStringError;
+use iceoryx2::service::builder::blackboard::{BlackboardCreateError, BlackboardOpenError};
 use iceoryx2::service::builder::event::EventOpenOrCreateError;
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
 use iceoryx2::service::builder::request_response::RequestResponseOpenOrCreateError;
@@ -76,6 +79,24 @@ pub enum IoxError {
     /// Sending a request.
     #[error("{0}")]
     RequestSend(#[from] RequestSendError),
+    /// Creating a blackboard.
+    #[error("{0}")]
+    BlackboardCreate(#[from] BlackboardCreateError),
+    /// Opening a blackboard.
+    #[error("{0}")]
+    BlackboardOpen(#[from] BlackboardOpenError),
+    /// Creating a blackboard writer.
+    #[error("{0}")]
+    Writer(#[from] WriterCreateError),
+    /// Creating a blackboard reader.
+    #[error("{0}")]
+    Reader(#[from] ReaderCreateError),
+    /// Getting a blackboard entry to read.
+    #[error("{0}")]
+    Entry(#[from] EntryHandleError),
+    /// Getting a blackboard entry to write.
+    #[error("{0}")]
+    EntryMut(#[from] EntryHandleMutError),
     /// Removing a graph's management segment.
     #[error("{0}")]
     Remove(#[from] NamedConceptRemoveError),
@@ -118,6 +139,9 @@ pub enum RuntimeError {
         /// How long was waited, ms.
         timeout_ms: u64,
     },
+    /// An injected fault (SIGUSR1) asked the process to fail.
+    #[error("injected fault: the process was asked to fail (SIGUSR1)")]
+    InjectedExit,
     /// A system call failed.
     #[error("{what}: {errno}")]
     Os {

@@ -16,6 +16,7 @@
 //! - [`cleanup`]: stale resources of dead nodes, the files of a graph.
 //! - [`rt`]: SCHED_FIFO, affinity, mlockall, parent-death signal.
 //! - [`signals`]: SIGINT/SIGTERM through a signalfd.
+//! - [`memory`]: the graph's memory across restarts (a blackboard).
 //! - [`process`]: common options and start-up of a process.
 //! - [`stage`]: the loop of a one-in, one-out event-driven stage.
 //!
@@ -36,6 +37,7 @@ pub mod control;
 pub mod deadline;
 pub mod error;
 pub mod graph;
+pub mod memory;
 pub mod ports;
 pub mod process;
 pub mod rt;

@@ -228,8 +228,35 @@ pub struct FrameSubscriber<T: Topic> {
     last_seq: Option<u64>,
     received: u64,
     lost: u64,
-    interrupted: core::cell::Cell<u64>,
+    waits: core::cell::Cell<WaitStats>,
+    stall_threshold_ns: u64,
 }
+
+/// How a process's waits went: stalls (a wait that ended much later than
+/// asked: the process, the graph or the host was frozen) and waits that a
+/// signal interrupted (and that were resumed).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct WaitStats {
+    /// Waits that ended more than the stall threshold after they were due.
+    pub stalls: u64,
+    /// The longest such overshoot, ns.
+    pub longest_stall_ns: u64,
+    /// Waits a signal interrupted.
+    pub interrupted: u64,
+}
+
+impl WaitStats {
+    /// Count a wake-up `late_ns` after it was due, against `threshold_ns`.
+    pub fn observe_lateness(&mut self, late_ns: u64, threshold_ns: u64) {
+        if late_ns > threshold_ns {
+            self.stalls += 1;
+            self.longest_stall_ns = self.longest_stall_ns.max(late_ns);
+        }
+    }
+}
+
+/// Stall threshold of a subscriber until set ([`FrameSubscriber::set_stall_threshold_ns`]), ns.
+pub const DEFAULT_STALL_THRESHOLD_NS: u64 = 50_000_000;
 
 impl<T: Topic> FrameSubscriber<T> {
     /// Stage subscriber on `T::SERVICE`: buffer 1 and a listener to wait on.
@@ -268,7 +295,8 @@ impl<T: Topic> FrameSubscriber<T> {
             last_seq: None,
             received: 0,
             lost: 0,
-            interrupted: core::cell::Cell::new(0),
+            waits: core::cell::Cell::new(WaitStats::default()),
+            stall_threshold_ns: DEFAULT_STALL_THRESHOLD_NS,
         })
     }
 
@@ -282,7 +310,8 @@ impl<T: Topic> FrameSubscriber<T> {
             return Ok(Woken::Timeout);
         };
         let end = timeout_ns.map(|t| monotonic_ns().saturating_add(t));
-        loop {
+        let mut stats = self.waits.get();
+        let woken = loop {
             let result = match end.map(|e| e.saturating_sub(monotonic_ns())) {
                 // SO_RCVTIMEO of zero means "forever": never pass a sub-µs wait.
                 Some(t) if t < 1_000 => listener.try_wait(|_| {}),
@@ -290,24 +319,34 @@ impl<T: Topic> FrameSubscriber<T> {
                 None => listener.blocking_wait(|_| {}),
             };
             match result {
-                Ok(n) if n > 0 => return Ok(Woken::Notified),
-                Ok(_) => return Ok(Woken::Timeout),
+                Ok(n) if n > 0 => break Woken::Notified,
+                Ok(_) => break Woken::Timeout,
                 // A signal (SIGCHLD, SIGWINCH, SIGSTOP/SIGCONT, the cgroup
                 // freezer) interrupted the wait: wait again for what is left.
                 Err(ListenerWaitError::InterruptSignal) => {
-                    self.interrupted.set(self.interrupted.get() + 1);
+                    stats.interrupted += 1;
                     if end.is_some_and(|e| monotonic_ns() >= e) {
-                        return Ok(Woken::Timeout);
+                        break Woken::Timeout;
                     }
                 }
                 Err(e) => return Err(RuntimeError::receive(e)),
             }
+        };
+        if let Some(e) = end {
+            stats.observe_lateness(monotonic_ns().saturating_sub(e), self.stall_threshold_ns);
         }
+        self.waits.set(stats);
+        Ok(woken)
     }
 
-    /// Waits that a signal interrupted (and that were resumed).
-    pub fn interrupted_waits(&self) -> u64 {
-        self.interrupted.get()
+    /// How the waits went so far.
+    pub fn wait_stats(&self) -> WaitStats {
+        self.waits.get()
+    }
+
+    /// Count a stall when a wait ends more than `ns` after its timeout.
+    pub fn set_stall_threshold_ns(&mut self, ns: u64) {
+        self.stall_threshold_ns = ns;
     }
 
     /// Drain every buffered sample and return the newest (`None` when there

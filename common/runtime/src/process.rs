@@ -129,4 +129,21 @@ impl Started {
     pub fn stop_requested(&mut self) -> bool {
         self.stop.requested().is_some()
     }
+
+    /// Whether the loop goes on: `Ok(false)` after a termination signal,
+    /// an error when a fault injection asked the process to fail (SIGUSR1).
+    pub fn keep_running(&mut self) -> Result<bool, RuntimeError> {
+        if self.stop.requested().is_some() {
+            return Ok(false);
+        }
+        if self.stop.exit_requested() {
+            return Err(RuntimeError::InjectedExit);
+        }
+        Ok(true)
+    }
+
+    /// A fault injection asks for poisoned (NaN) output now (SIGUSR2).
+    pub fn poisoned(&self) -> bool {
+        self.stop.poisoned(crate::time::monotonic_ns())
+    }
 }

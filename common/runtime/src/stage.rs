@@ -59,8 +59,10 @@ impl<In: Topic, Out: Topic> Transform<In, Out> {
     /// graph's link deadline.
     pub fn create(started: &Started) -> Result<Self, RuntimeError> {
         let deadline_ns = started.cfg.graph.deadline_ns();
+        let mut sub = FrameSubscriber::<In>::create(&started.graph, deadline_ns)?;
+        sub.set_stall_threshold_ns(started.cfg.graph.stall_threshold_ns());
         Ok(Transform {
-            sub: FrameSubscriber::<In>::create(&started.graph, deadline_ns)?,
+            sub,
             publ: FramePublisher::<Out>::create(&started.graph, deadline_ns)?,
             link: LinkDeadline::new(deadline_ns, FRAME_PERIOD_NS),
             stats: FrameStats::default(),
@@ -83,6 +85,11 @@ impl<In: Topic, Out: Topic> Transform<In, Out> {
             if frame.fresh {
                 self.link.arrived(woke);
                 let out = step(&frame);
+                let out = if started.poisoned() {
+                    out.poisoned()
+                } else {
+                    out
+                };
                 let published =
                     self.publ
                         .publish(frame.header.seq, frame.header.origin_time_ns, out)?;
@@ -99,6 +106,7 @@ impl<In: Topic, Out: Topic> Transform<In, Out> {
         s.frames_lost = self.sub.lost();
         s.deadline_misses = self.link.misses();
         s.late_notifies = self.publ.late_notifies();
+        started.status.set_wait_stats(self.sub.wait_stats());
         started.status.frame_done()
     }
 
@@ -117,7 +125,7 @@ pub fn run_transform<In: Topic, Out: Topic>(
 ) -> Result<(), RuntimeError> {
     let mut t = Transform::<In, Out>::create(started)?;
     started.ready()?;
-    while !started.stop_requested() {
+    while started.keep_running()? {
         t.frame(started, &mut step)?;
     }
     started.stopping();

@@ -57,6 +57,13 @@ impl StatusReporter {
         &self.status
     }
 
+    /// Copy how the process's waits went into the status.
+    pub fn set_wait_stats(&mut self, w: crate::ports::WaitStats) {
+        self.status.stalls = w.stalls;
+        self.status.longest_stall_ns = w.longest_stall_ns;
+        self.status.interrupted_waits = w.interrupted;
+    }
+
     /// Set the process state.
     pub fn set_state(&mut self, state: ProcessState) {
         self.status.state = state.code();
@@ -72,7 +79,8 @@ impl StatusReporter {
             || s.supervisor_state != p.supervisor_state
             || s.fault != p.fault
             || s.deadline_misses != p.deadline_misses
-            || s.feedback_misses != p.feedback_misses;
+            || s.feedback_misses != p.feedback_misses
+            || s.stalls != p.stalls;
         if changed || self.frames_since >= self.every {
             self.publish_now()?;
         }

@@ -161,3 +161,34 @@ fn a_request_without_a_server_fails_with_a_clear_message() {
         .expect_err("no server");
     assert!(e.to_string().contains("no supervisor"), "{e}");
 }
+
+#[test]
+fn the_graph_memory_is_read_by_a_restarted_servo() {
+    use hexacue_common::wire::ServoMemory;
+    use hexacue_runtime::memory::{read_servo, GraphMemory};
+    let p = prefix("mem");
+    let _domain = Domain(p.clone());
+    let launcher = Graph::join(&p, "launcher").expect("node");
+    // Without a launcher's memory a servo has none.
+    {
+        let servo = Graph::join(&p, "servo").expect("node");
+        assert_eq!(read_servo(&servo).expect("read"), None);
+    }
+    let memory = GraphMemory::create(&launcher).expect("memory");
+    let servo = Graph::join(&p, "servo").expect("node");
+    assert_eq!(read_servo(&servo).expect("read").map(|m| m.valid), Some(0));
+    let legs = [0.61, 0.62, 0.63, 0.64, 0.65, 0.66];
+    memory.store_servo(ServoMemory {
+        valid: 1,
+        actual_leg_m: legs,
+        stored_ns: 7,
+        ..ServoMemory::default()
+    });
+    drop(servo);
+    // Read again and again (a servo restarted many times).
+    for k in 0..20 {
+        let again = Graph::join(&p, &format!("servo{k}")).expect("node");
+        let m = read_servo(&again).expect("read").expect("memory");
+        assert_eq!((m.valid, m.actual_leg_m, m.stored_ns), (1, legs, 7));
+    }
+}

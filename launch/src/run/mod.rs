@@ -16,6 +16,7 @@
 //!    ([`summary`]), exit 0 (1 when a process exhausted its restarts).
 
 pub mod children;
+pub mod inject;
 pub mod launch_file;
 pub mod monitor;
 pub mod summary;
@@ -37,6 +38,7 @@ use hexacue_runtime::time::monotonic_ns;
 use crate::cli::{GlobalArgs, NodeCommand};
 use children::{Common, Managed};
 use hexacue_common::UsageError;
+use inject::{FaultKind, Injection};
 use launch_file::{Executable, Launch, ReadyWhen};
 use monitor::Monitor;
 use summary::{Percentiles, Summary};
@@ -65,6 +67,10 @@ pub struct RunArgs {
     /// No live status line.
     #[arg(long)]
     pub quiet: bool,
+    /// Inject a fault: KIND:PROCESS@AT[+FOR], KIND one of kill, stop, exit,
+    /// nan (e.g. `kill:washout@8s`, `stop:dynamics@12s+300ms`); repeatable.
+    #[arg(long = "inject", value_name = "SPEC")]
+    pub inject: Vec<String>,
 }
 
 const POLL: Duration = Duration::from_millis(20);
@@ -130,7 +136,26 @@ pub fn run_command(args: RunArgs, config: &GlobalArgs) -> Result<i32> {
         .map(|p| p.section.name.clone())
         .collect();
     let start_ns = monotonic_ns();
-    let mut monitor = Monitor::new(&prefix, &names, start_ns)?;
+    let injections = args
+        .inject
+        .iter()
+        .map(|spec| {
+            let i: Injection = spec.parse().map_err(UsageError)?;
+            if !names.contains(&i.process) {
+                return Err(UsageError(format!(
+                    "--inject {spec}: no process `{}` in the launch file (its processes: {})",
+                    i.process,
+                    names.join(", ")
+                )));
+            }
+            Ok(i)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let recovery = Config::load(config.config.as_deref(), &config.sets)?
+        .graph
+        .supervisor
+        .recovery;
+    let mut monitor = Monitor::new(&prefix, &names, start_ns, recovery)?;
     let mut procs: Vec<Managed> = launch.processes.iter().cloned().map(Managed::new).collect();
     eprintln!(
         "hexacue: graph `{prefix}` from {}: starting {}",
@@ -160,6 +185,7 @@ pub fn run_command(args: RunArgs, config: &GlobalArgs) -> Result<i32> {
                 &launch,
                 &args,
                 &prefix,
+                &injections,
             )?;
             (end, (0..procs.len()).map(|i| w.restarts(i)).collect())
         }
@@ -302,7 +328,9 @@ fn engage(monitor: &Monitor) {
 }
 
 /// The watch loop: poll the statuses, reap exited processes, let
-/// [`Watch::step`] decide, restart what it says, show the live line.
+/// [`Watch::step`] decide, restart what it says (and re-engage a restarted
+/// supervisor that was engaged), inject the scheduled faults, show the
+/// events and the live line.
 #[allow(clippy::too_many_arguments)]
 fn watch(
     procs: &mut [Managed],
@@ -313,37 +341,104 @@ fn watch(
     launch: &Launch,
     args: &RunArgs,
     prefix: &str,
+    injections: &[Injection],
 ) -> Result<(Reason, Watch)> {
+    let t0 = Instant::now();
     let mut w = Watch::new(
         &launch.processes,
-        Instant::now(),
+        t0,
         args.duration.map(Duration::from_secs_f64),
         launch.graph.stop_at_ride_end,
     );
     let mut line = StatusLine::new(args.quiet);
     let mut exited = Vec::new();
+    // Per process: a SIGCONT due (a `stop` injection); the supervisor was
+    // engaged when it died (re-engage once its successor is up).
+    let mut cont_due: Vec<Option<(Instant, i32)>> = vec![None; procs.len()];
+    let mut reengage = vec![false; procs.len()];
+    let mut next_injection = 0;
+    let mut printed = monitor.events.len();
     loop {
         monitor.poll()?;
+        let now = Instant::now();
         exited.clear();
         for (i, m) in procs.iter_mut().enumerate() {
             if let Some(st) = m.reap() {
-                line.clear();
-                eprintln!(
-                    "hexacue: process `{}` exited ({})",
+                let was = monitor.status(m.name()).copied();
+                monitor.note(
+                    monotonic_ns(),
                     m.name(),
-                    children::describe_exit(&st)
+                    format!("exited ({})", children::describe_exit(&st)),
                 );
                 if let Err(e) = cleanup_dead_nodes(prefix) {
                     tracing::warn!(error = %e, "cleanup after a death failed");
                 }
+                reengage[i] = was.is_some_and(|s| {
+                    s.stage == StageKind::Kinematics.code() && s.engage_requested == 1
+                });
+                cont_due[i] = None;
                 exited.push((i, st.success()));
             }
+            if let Some((due, pid)) = cont_due[i] {
+                if now >= due {
+                    let _ = nix::sys::signal::kill(
+                        nix::unistd::Pid::from_raw(pid),
+                        nix::sys::signal::Signal::SIGCONT,
+                    );
+                    monitor.note(monotonic_ns(), m.name(), "continued (SIGCONT)".into());
+                    cont_due[i] = None;
+                }
+            }
+            // The restarted supervisor is up (it reports no engage request
+            // yet): ask it to engage from where the platform stands.
+            if reengage[i]
+                && m.child.is_some()
+                && monitor.status(m.name()).is_some_and(|s| {
+                    s.engage_requested == 0 && s.state != ProcessState::Starting.code()
+                })
+            {
+                reengage[i] = false;
+                let ok = monitor
+                    .control(ControlCommand::Engage, Duration::from_secs(1))
+                    .is_ok_and(|r| r.accepted == 1);
+                monitor.note(
+                    monotonic_ns(),
+                    "launcher",
+                    format!(
+                        "re-engage after the restart of `{}`: {}",
+                        m.name(),
+                        if ok { "requested" } else { "refused" }
+                    ),
+                );
+            }
+        }
+        while let Some(inj) = injections.get(next_injection) {
+            if now.duration_since(t0) < inj.at {
+                break;
+            }
+            next_injection += 1;
+            let Some(i) = procs.iter().position(|m| m.name() == inj.process) else {
+                continue;
+            };
+            let what = match procs[i].pid() {
+                Some(pid) => match inj.apply(pid) {
+                    Ok(()) => {
+                        if inj.kind == FaultKind::Stop {
+                            cont_due[i] = Some((now + inj.length, pid));
+                        }
+                        format!("{} (pid {pid})", inj.describe())
+                    }
+                    Err(e) => format!("{} failed: {e}", inj.describe()),
+                },
+                None => format!("{} skipped: not running", inj.describe()),
+            };
+            monitor.note(monotonic_ns(), &inj.process, what);
         }
         let ride_done = monitor
             .stage(StageKind::Input)
             .is_some_and(|s| s.state == ProcessState::Finished.code());
         let step = w.step(&Observation {
-            now: Instant::now(),
+            now,
             signal: stop.requested().is_some(),
             ride_done,
             exited: &exited,
@@ -352,16 +447,32 @@ fn watch(
             let m = &mut procs[i];
             let _ = cleanup_dead_nodes(prefix);
             m.spawn(common, warn)?;
-            line.clear();
-            eprintln!(
-                "hexacue: restarted `{}` (restart {}, pid {})",
+            monitor.note(
+                monotonic_ns(),
                 m.name(),
-                w.restarts(i),
-                m.pid().unwrap_or(0)
+                format!(
+                    "restarted (restart {}, pid {})",
+                    w.restarts(i),
+                    m.pid().unwrap_or(0)
+                ),
             );
+        }
+        if monitor.events.len() > printed {
+            line.clear();
+            for e in &monitor.events[printed..] {
+                eprintln!("hexacue: [{:8.2} s] {}: {}", e.t_s, e.source, e.what);
+            }
+            printed = monitor.events.len();
         }
         if let Some(end) = step.end {
             line.clear();
+            // A process left stopped would never stop.
+            for (_, pid) in cont_due.iter().flatten() {
+                let _ = nix::sys::signal::kill(
+                    nix::unistd::Pid::from_raw(*pid),
+                    nix::sys::signal::Signal::SIGCONT,
+                );
+            }
             return Ok((end, w));
         }
         line.show(monitor, &w);
@@ -459,6 +570,7 @@ fn summarize(
             .map(|(m, r)| (m.name().to_string(), *r))
             .collect(),
         rt_warnings,
+        events: monitor.events.clone(),
     }
 }
 

@@ -8,12 +8,15 @@
 use std::time::Duration;
 
 use anyhow::Result;
+use hexacue_common::config::graph::{Recovery, RecoveryConfig};
+use hexacue_common::wire::SupervisorFault;
 use hexacue_common::wire::{
     status_service, ControlCommand, ControlResponse, DriverInput, ProcessStatus, ServoFeedback,
     StageKind, SupervisorState, Topic,
 };
 use hexacue_runtime::control::ControlClient;
 use hexacue_runtime::graph::Graph;
+use hexacue_runtime::memory::GraphMemory;
 use hexacue_runtime::ports::{FrameSubscriber, MONITOR_BUFFER};
 use hexacue_runtime::time::monotonic_ns;
 
@@ -28,6 +31,22 @@ pub struct Transition {
     pub to: &'static str,
 }
 
+/// Something that happened, for the log and the summary.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Event {
+    /// Seconds since the launcher started the graph.
+    pub t_s: f64,
+    /// Which process (or `launcher`, `axis N`).
+    pub source: String,
+    /// What happened.
+    pub what: String,
+}
+
+/// The name of a drive fault code (CiA 301), e.g. `command_timeout`.
+pub fn drive_fault_name(code: u16) -> &'static str {
+    hexacue_servo::DriveFault::from_code(code).map_or("unknown", |f| f.name())
+}
+
 /// A process's status stream.
 #[derive(Debug)]
 pub struct Watched {
@@ -38,6 +57,8 @@ pub struct Watched {
     pub latest: Option<ProcessStatus>,
     /// When the newest status was published, ns.
     pub latest_ns: u64,
+    /// Stalls reported so far (to see new ones).
+    stalls_seen: u64,
 }
 
 /// The monitor.
@@ -54,14 +75,30 @@ pub struct Monitor {
     /// Supervisor transitions.
     pub transitions: Vec<Transition>,
     supervisor: Option<u32>,
+    /// Supervisor fault as last reported (code, axis, drive code).
+    fault: (u32, u32, u32),
+    /// Drive fault code per axis in the newest feedback.
+    axis_faults: [u16; 6],
+    /// What happened.
+    pub events: Vec<Event>,
     control: ControlClient,
+    memory: GraphMemory,
+    recovery: RecoveryConfig,
     start_ns: u64,
 }
 
 impl Monitor {
-    /// Join graph `prefix` and watch the processes `names`.
-    pub fn new(prefix: &str, names: &[String], start_ns: u64) -> Result<Monitor> {
+    /// Join graph `prefix`, create its memory (kept while the monitor
+    /// lives) and watch the processes `names`; `recovery` names what the
+    /// supervisor does after each fault in the log.
+    pub fn new(
+        prefix: &str,
+        names: &[String],
+        start_ns: u64,
+        recovery: RecoveryConfig,
+    ) -> Result<Monitor> {
         let graph = Graph::join(prefix, &format!("launcher{}", std::process::id()))?;
+        let memory = GraphMemory::create(&graph)?;
         let mut watched = Vec::new();
         for n in names {
             watched.push(Watched {
@@ -75,6 +112,7 @@ impl Monitor {
                 )?,
                 latest: None,
                 latest_ns: 0,
+                stalls_seen: 0,
             });
         }
         let feedback =
@@ -91,7 +129,12 @@ impl Monitor {
             latencies_ns: Vec::with_capacity(1 << 16),
             transitions: Vec::new(),
             supervisor: None,
+            fault: (0, 0, 0),
+            axis_faults: [0; 6],
+            events: Vec::new(),
             control,
+            memory,
+            recovery,
             start_ns,
         })
     }
@@ -101,13 +144,50 @@ impl Monitor {
         &self.graph
     }
 
+    /// Record an event at `t_ns` (CLOCK_MONOTONIC).
+    pub fn note(&mut self, t_ns: u64, source: &str, what: String) {
+        self.events.push(Event {
+            t_s: t_ns.saturating_sub(self.start_ns) as f64 * 1e-9,
+            source: source.to_string(),
+            what,
+        });
+    }
+
     /// Drain every stream.
     pub fn poll(&mut self) -> Result<()> {
         let start = self.start_ns;
+        let mut noted: Vec<(u64, String, String)> = Vec::new();
         for w in &mut self.watched {
             let mut samples = Vec::new();
             w.sub.drain(|f| samples.push(f))?;
             for f in samples {
+                let st = &f.value;
+                if st.stalls < w.stalls_seen {
+                    w.stalls_seen = 0; // a restarted process counts afresh
+                }
+                if st.stalls > w.stalls_seen {
+                    w.stalls_seen = st.stalls;
+                    noted.push((
+                        f.header.publish_time_ns,
+                        w.name.clone(),
+                        format!(
+                            "stalled (stall {}, longest so far {:.0} ms): the process, graph or host was frozen",
+                            st.stalls,
+                            st.longest_stall_ns as f64 * 1e-6
+                        ),
+                    ));
+                }
+                if st.stage == StageKind::Kinematics.code() {
+                    let now = (st.fault, st.fault_axis, st.fault_drive_code);
+                    if now != self.fault {
+                        noted.push((
+                            f.header.publish_time_ns,
+                            w.name.clone(),
+                            describe_fault(self.fault, now, &self.recovery),
+                        ));
+                        self.fault = now;
+                    }
+                }
                 if f.value.stage == StageKind::Kinematics.code()
                     && self.supervisor != Some(f.value.supervisor_state)
                 {
@@ -132,14 +212,42 @@ impl Monitor {
         }
         let mut lat = Vec::new();
         let last = &mut self.last_feedback_seq;
+        let axis_faults = &mut self.axis_faults;
+        let mut newest: Option<(u64, [f64; 6])> = None;
         self.feedback.drain(|f| {
+            if f.value.actual_leg_m.iter().all(|l| l.is_finite()) {
+                newest = Some((f.header.publish_time_ns, f.value.actual_leg_m));
+            }
             let h = f.header;
             if h.origin_time_ns != 0 && *last != Some(h.seq) {
                 *last = Some(h.seq);
                 lat.push(h.publish_time_ns.saturating_sub(h.origin_time_ns));
             }
+            for (i, &code) in f.value.fault_code.iter().enumerate() {
+                if code != axis_faults[i] {
+                    if code != 0 {
+                        noted.push((
+                            h.publish_time_ns,
+                            format!("axis {}", i + 1),
+                            format!("{} {code:#06x}", drive_fault_name(code)),
+                        ));
+                    }
+                    axis_faults[i] = code;
+                }
+            }
         })?;
         self.latencies_ns.extend(lat);
+        if let Some((t, legs)) = newest {
+            self.memory.store_servo(hexacue_common::wire::ServoMemory {
+                valid: 1,
+                actual_leg_m: legs,
+                stored_ns: t,
+                ..Default::default()
+            });
+        }
+        for (t, source, what) in noted {
+            self.note(t, &source, what);
+        }
         self.input.drain(|_| {})?;
         Ok(())
     }
@@ -180,4 +288,34 @@ impl Monitor {
     pub fn elapsed_s(&self) -> f64 {
         monotonic_ns().saturating_sub(self.start_ns) as f64 * 1e-9
     }
+}
+
+/// A supervisor fault change, as a log line: which fault, which axis and
+/// drive code, what the supervisor does about it.
+fn describe_fault(before: (u32, u32, u32), now: (u32, u32, u32), r: &RecoveryConfig) -> String {
+    let name = |c: u32| SupervisorFault::from_code(c).map_or("unknown", |f| f.name());
+    if now.0 == 0 {
+        return format!("supervisor: fault {} cleared", name(before.0));
+    }
+    let axis = if now.1 > 0 {
+        format!(
+            " (axis {} {} {:#06x})",
+            now.1,
+            drive_fault_name(now.2 as u16),
+            now.2
+        )
+    } else {
+        String::new()
+    };
+    let policy = match SupervisorFault::from_code(now.0) {
+        Some(SupervisorFault::DriveTimeout) => Some(r.drive_timeout),
+        Some(SupervisorFault::FeedbackLost) => Some(r.feedback_lost),
+        Some(SupervisorFault::EnableTimeout) => Some(r.enable_timeout),
+        _ => None,
+    };
+    let action = match policy {
+        Some(Recovery::Auto) => "drives off; recovers by itself once frames and feedback flow",
+        _ => "drives off; latched until `hexacue ctl reset`",
+    };
+    format!("supervisor: fault {}{axis}: {action}", name(now.0))
 }

@@ -6,7 +6,7 @@ use hexacue_common::wire::{
     ProcessState, ProcessStatus, StageKind, SupervisorFault, SupervisorState,
 };
 
-use super::monitor::Transition;
+use super::monitor::{Event, Transition};
 
 /// Latency percentiles, ms.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
@@ -69,6 +69,14 @@ pub struct ProcessSummary {
     pub restarts: u32,
     /// Exit statuses, in order.
     pub exits: Vec<String>,
+    /// Stalls it saw (waits that ended much later than due).
+    pub stalls: u64,
+    /// The longest, ms.
+    pub longest_stall_ms: f64,
+    /// Waits a signal interrupted (and that were resumed).
+    pub interrupted_waits: u64,
+    /// Inputs it rejected (implausible motion, poisoned commands, bad poses).
+    pub rejected: u64,
 }
 
 /// Deadline misses of one link.
@@ -126,6 +134,9 @@ pub struct Summary {
     pub restarts: std::collections::BTreeMap<String, u32>,
     /// Real-time settings that were refused.
     pub rt_warnings: bool,
+    /// What happened, in order: faults (which process, axis, code, what the
+    /// supervisor did), stalls, exits, restarts, injected faults.
+    pub events: Vec<Event>,
 }
 
 /// The upstream topic of a stage, if any.
@@ -165,6 +176,10 @@ pub fn processes_and_links(
             max_latency_ms: s.max_latency_ns as f64 * 1e-6,
             restarts: *restarts,
             exits: exits.clone(),
+            stalls: s.stalls,
+            longest_stall_ms: s.longest_stall_ns as f64 * 1e-6,
+            interrupted_waits: s.interrupted_waits,
+            rejected: s.rejected,
         });
         if let Some(topic) = upstream_topic(s.stage) {
             links.push(LinkSummary {
@@ -256,6 +271,26 @@ impl Summary {
             o.push_str(&format!(" {:.2}s {}→{};", t.t_s, t.from, t.to));
         }
         o.push('\n');
+        let stalled: Vec<String> = self
+            .processes
+            .iter()
+            .filter(|p| p.stalls > 0)
+            .map(|p| {
+                format!(
+                    "{} {} (longest {:.0} ms)",
+                    p.name, p.stalls, p.longest_stall_ms
+                )
+            })
+            .collect();
+        if !stalled.is_empty() {
+            o.push_str(&format!("stalls: {}\n", stalled.join(", ")));
+        }
+        if !self.events.is_empty() {
+            o.push_str(&format!("events ({}):\n", self.events.len()));
+            for e in &self.events {
+                o.push_str(&format!("  {:8.2} s  {:<11} {}\n", e.t_s, e.source, e.what));
+            }
+        }
         if self.rt_warnings {
             o.push_str("note: some real-time settings were refused (see the warnings above); timing figures are without them\n");
         }

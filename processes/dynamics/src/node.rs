@@ -58,7 +58,7 @@ impl DynamicsNode {
 
     /// Run until a termination request.
     pub fn run(mut self) -> anyhow::Result<()> {
-        while !self.started.stop_requested() {
+        while self.started.keep_running()? {
             self.frame()?;
         }
         self.started.stopping();

@@ -14,9 +14,9 @@
 use clap::ValueEnum;
 use hexacue_common::config::Config;
 use hexacue_common::constants::{FRAME_PERIOD_NS, FRAME_PERIOD_S};
-use hexacue_common::wire::{DriverInput, ProcessState, StageKind};
+use hexacue_common::wire::{DriverInput, ProcessState, StageKind, Topic};
 use hexacue_common::UsageError;
-use hexacue_runtime::ports::FramePublisher;
+use hexacue_runtime::ports::{FramePublisher, WaitStats};
 use hexacue_runtime::process::{start, ProcessArgs, Started};
 use hexacue_runtime::time::{monotonic_ns, FrameClock};
 use hexacue_runtime::RuntimeError;
@@ -78,6 +78,8 @@ pub struct InputNode {
     last: DriverInput,
     frames: u64,
     done: bool,
+    waits: WaitStats,
+    stall_ns: u64,
 }
 
 impl InputNode {
@@ -90,6 +92,7 @@ impl InputNode {
             FramePublisher::<DriverInput>::create(&started.graph, started.cfg.graph.deadline_ns())?;
         started.ready()?;
         tracing::info!(scenario = %scenario.name(), duration_s = scenario.duration_s(), "input started");
+        let started_stall_ns = started.cfg.graph.stall_threshold_ns();
         Ok(InputNode {
             overrun_ns: (started.cfg.graph.overrun_threshold_ms * 1e6) as u64,
             duration_s: scenario.duration_s(),
@@ -101,6 +104,8 @@ impl InputNode {
             last: DriverInput::default(),
             frames: args.frames,
             done: false,
+            waits: WaitStats::default(),
+            stall_ns: started_stall_ns,
         })
     }
 
@@ -109,7 +114,10 @@ impl InputNode {
         let tick = match self.clock.wait() {
             Ok(t) => t,
             // A signal woke the sleep early: the next call sleeps again.
-            Err(nix::errno::Errno::EINTR) => return Ok(()),
+            Err(nix::errno::Errno::EINTR) => {
+                self.waits.interrupted += 1;
+                return Ok(());
+            }
             Err(e) => return Err(RuntimeError::os("clock_nanosleep", e)),
         };
         let ride_s = tick.frame as f64 * FRAME_PERIOD_S;
@@ -120,13 +128,19 @@ impl InputNode {
         if let ScenarioFrame::Driver(d) = self.scenario.sample(t_s) {
             self.last = d;
         }
-        let published = self.publ.publish_origin(tick.frame, self.last)?;
+        let value = if self.started.poisoned() {
+            self.last.poisoned()
+        } else {
+            self.last
+        };
+        let published = self.publ.publish_origin(tick.frame, value)?;
         let s = self.started.status.status_mut();
         s.frames_out += 1;
         s.frames_lost += tick.skipped;
         if tick.late_ns > self.overrun_ns {
             s.overruns += 1;
         }
+        self.waits.observe_lateness(tick.late_ns, self.stall_ns);
         s.late_notifies = self.publ.late_notifies();
         s.last_latency_ns = published.saturating_sub(tick.scheduled_ns);
         s.max_latency_ns = s.max_latency_ns.max(s.last_latency_ns);
@@ -135,6 +149,7 @@ impl InputNode {
         } else {
             ProcessState::Running
         });
+        self.started.status.set_wait_stats(self.waits);
         self.started.status.frame_done()?;
         if self.frames > 0 && tick.frame + 1 >= self.frames {
             self.done = true;
@@ -150,7 +165,7 @@ impl InputNode {
 
     /// Run until a termination request (or `--frames`).
     pub fn run(mut self) -> anyhow::Result<()> {
-        while !self.done && !self.started.stop_requested() {
+        while !self.done && self.started.keep_running()? {
             self.frame()?;
         }
         self.started.stopping();

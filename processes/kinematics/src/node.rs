@@ -28,6 +28,13 @@ use hexacue_runtime::RuntimeError;
 use crate::supervisor::{Supervisor, SupervisorInput};
 use crate::StewartPlatform;
 
+fn feedback_finite(f: &ServoFeedback) -> bool {
+    let v = f.actual_leg_m.iter().chain(&f.actual_velocity_mps);
+    v.chain(&f.following_error_m)
+        .chain(&f.iq_a)
+        .all(|x| x.is_finite())
+}
+
 /// Options of `hexacue node kinematics`.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct NodeArgs {
@@ -61,8 +68,10 @@ impl KinematicsNode {
         let started = start(cfg, &args.process, StageKind::Kinematics)?;
         let g = &started.graph;
         let deadline_ns = started.cfg.graph.deadline_ns();
+        let mut cmd_sub = FrameSubscriber::create(g, deadline_ns)?;
+        cmd_sub.set_stall_threshold_ns(started.cfg.graph.stall_threshold_ns());
         let mut node = KinematicsNode {
-            cmd_sub: FrameSubscriber::create(g, deadline_ns)?,
+            cmd_sub,
             fb_sub: FrameSubscriber::create_named(g, ServoFeedback::SERVICE, 0, 1, None)?,
             legs_pub: FramePublisher::create(g, deadline_ns)?,
             server: ControlServer::create(g)?,
@@ -93,7 +102,12 @@ impl KinematicsNode {
         }
         let missed = self.cmd_link.poll(woke);
         let idle_tick = !link_up && woken == Woken::Timeout;
-        let fb = self.fb_sub.take_latest()?;
+        // Non-finite feedback cannot be trusted: it counts as none (after a
+        // few deadlines, "feedback lost").
+        let fb = self
+            .fb_sub
+            .take_latest()?
+            .filter(|f| feedback_finite(&f.value));
         if fb.is_some() {
             self.fb_link.arrived(woke);
         }
@@ -117,16 +131,20 @@ impl KinematicsNode {
         if let Some(f) = &cmd {
             self.last = f.header;
         }
-        let published = self.legs_pub.publish(
-            self.last.seq,
-            self.last.origin_time_ns,
-            LegCommand {
-                leg_length_m: out.legs_m,
-                leg_velocity_mps: out.velocity_mps,
-                supervisor_state: out.state.code(),
-                enable: out.enable_code(),
-            },
-        )?;
+        let legs = LegCommand {
+            leg_length_m: out.legs_m,
+            leg_velocity_mps: out.velocity_mps,
+            supervisor_state: out.state.code(),
+            enable: out.enable_code(),
+        };
+        let legs = if self.started.poisoned() {
+            legs.poisoned()
+        } else {
+            legs
+        };
+        let published = self
+            .legs_pub
+            .publish(self.last.seq, self.last.origin_time_ns, legs)?;
         if cmd.is_some() {
             self.stats
                 .published(&mut self.started, self.last.origin_time_ns, woke, published);
@@ -149,6 +167,9 @@ impl KinematicsNode {
         s.interventions = self.sup.interventions();
         s.rejected = self.sup.rejected();
         s.transitions = self.sup.transitions();
+        self.started
+            .status
+            .set_wait_stats(self.cmd_sub.wait_stats());
         self.started.status.frame_done()
     }
 
@@ -160,7 +181,7 @@ impl KinematicsNode {
 
     /// Run until a termination request.
     pub fn run(mut self) -> anyhow::Result<()> {
-        while !self.started.stop_requested() {
+        while self.started.keep_running()? {
             self.frame()?;
         }
         self.started.stopping();

@@ -233,6 +233,11 @@ impl ServoAxis {
     /// they are enabled). Ignored unless *operation enabled*; always feeds
     /// the command watchdog.
     pub fn set_target_position_m(&mut self, leg_m: f64) {
+        // A NaN or infinite setpoint is no setpoint: ignored, and it does
+        // not feed the command watchdog.
+        if !leg_m.is_finite() {
+            return;
+        }
         self.since_setpoint_s = 0.0;
         if self.state != DriveState::OperationEnabled || self.mode != OperationMode::Csp {
             return;

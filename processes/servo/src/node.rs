@@ -5,18 +5,21 @@
 //! remainder carried), then publishes the feedback. It wakes on each leg
 //! command and otherwise at least once per frame, so it keeps running when
 //! commands stop — the drives' own command watchdog then quick-stops them.
-//! The platform starts resting at the supervisor's park pose, drives
-//! disabled, brakes closed. The drives follow the leg command's enable
+//! The platform starts where a previous servo of the graph left it (the
+//! graph's memory, which the launcher keeps from the feedback, after a
+//! restart) or resting at the supervisor's park pose, drives disabled,
+//! brakes closed. The drives follow the leg command's enable
 //! request (`ServoDrives::follow_enable`: on, reset-and-on, off).
 
 use anyhow::Context;
 use hexacue_common::config::Config;
 use hexacue_common::constants::{FRAME_PERIOD_NS, FRAME_PERIOD_S};
 use hexacue_common::wire::{
-    FrameHeader, LegCommand, ProcessState, ServoFeedback, StageKind, ENABLE_OFF,
+    FrameHeader, LegCommand, ProcessState, ServoFeedback, StageKind, Topic, ENABLE_OFF,
 };
 use hexacue_kinematics::StewartPlatform;
 use hexacue_runtime::deadline::LinkDeadline;
+use hexacue_runtime::memory::read_servo;
 use hexacue_runtime::ports::{FramePublisher, FrameSubscriber};
 use hexacue_runtime::process::{start, ProcessArgs, Started};
 use hexacue_runtime::stage::FrameStats;
@@ -43,6 +46,7 @@ pub struct ServoNode {
     drives: ServoDrives,
     sub: FrameSubscriber<LegCommand>,
     publ: FramePublisher<ServoFeedback>,
+    rejected: u64,
     link: LinkDeadline,
     stats: FrameStats,
     last: FrameHeader,
@@ -55,18 +59,30 @@ impl ServoNode {
     pub fn new(cfg: Config, args: &NodeArgs) -> anyhow::Result<Self> {
         let rig = StewartPlatform::new(&cfg.kinematics)
             .context("building the platform from [kinematics]")?;
-        let park = rig.inverse(&cfg.graph.supervisor.park_pose.pose());
-        let mut drives = ServoDrives::new(&cfg.servo, rig, FRAME_PERIOD_S)?;
-        match drives.power_up(&park) {
+        let mut drives = ServoDrives::new(&cfg.servo, rig.clone(), FRAME_PERIOD_S)?;
+        let mut started = start(cfg, &args.process, StageKind::Servo)?;
+        // Where the platform stands: what a previous servo of this graph
+        // stored (a restart: the legs did not move while it was down), else
+        // the park pose.
+        let remembered = read_servo(&started.graph)?
+            .filter(|m| m.valid == 1 && m.actual_leg_m.iter().all(|l| l.is_finite()));
+        let legs = match remembered {
+            Some(m) => {
+                tracing::warn!(legs_m = ?m.actual_leg_m, "resuming from the platform's last state");
+                m.actual_leg_m
+            }
+            None => rig.inverse(&started.cfg.graph.supervisor.park_pose.pose()),
+        };
+        match drives.power_up(&legs) {
             Ok(()) => drives.set_controlword_all(controlword::DISABLE_VOLTAGE),
             Err(e) => {
-                tracing::warn!(error = %e, "cannot start at the park pose; starting at neutral, disabled");
-                drives = ServoDrives::new(&cfg.servo, drives.platform().clone(), FRAME_PERIOD_S)?;
+                tracing::warn!(error = %e, "cannot start where the platform stands; starting at neutral, disabled");
+                drives = ServoDrives::new(&started.cfg.servo, rig, FRAME_PERIOD_S)?;
             }
         }
-        let mut started = start(cfg, &args.process, StageKind::Servo)?;
         let deadline_ns = started.cfg.graph.deadline_ns();
-        let sub = FrameSubscriber::create(&started.graph, deadline_ns)?;
+        let mut sub = FrameSubscriber::create(&started.graph, deadline_ns)?;
+        sub.set_stall_threshold_ns(started.cfg.graph.stall_threshold_ns());
         let publ = FramePublisher::create(&started.graph, deadline_ns)?;
         started.ready()?;
         Ok(ServoNode {
@@ -74,6 +90,7 @@ impl ServoNode {
             drives,
             sub,
             publ,
+            rejected: 0,
             link: LinkDeadline::new(deadline_ns, FRAME_PERIOD_NS),
             stats: FrameStats::default(),
             last: FrameHeader::default(),
@@ -91,7 +108,15 @@ impl ServoNode {
             .min(FRAME_PERIOD_NS);
         self.sub.wait(Some(timeout))?;
         let woke = monotonic_ns();
-        let cmd = self.sub.take_latest()?;
+        // A leg command with a non-finite value is no command (counted as
+        // rejected): the drives' watchdog sees the gap.
+        let cmd = self.sub.take_latest()?.filter(|c| {
+            let ok = c.value.leg_length_m.iter().all(|l| l.is_finite());
+            if !ok {
+                self.rejected += 1;
+            }
+            ok
+        });
         // Physics up to now with the previous setpoint, then the new one.
         let elapsed_s = (woke.saturating_sub(self.last_step) as f64 * 1e-9).min(MAX_ADVANCE_S);
         self.last_step = woke;
@@ -107,9 +132,14 @@ impl ServoNode {
             }
         }
         let feedback = self.drives.feedback();
+        let sent = if self.started.poisoned() {
+            feedback.poisoned()
+        } else {
+            feedback
+        };
         let published = self
             .publ
-            .publish(self.last.seq, self.last.origin_time_ns, feedback)?;
+            .publish(self.last.seq, self.last.origin_time_ns, sent)?;
         if cmd.as_ref().is_some_and(|c| c.fresh) {
             self.stats
                 .published(&mut self.started, self.last.origin_time_ns, woke, published);
@@ -125,6 +155,8 @@ impl ServoNode {
         s.late_notifies = self.publ.late_notifies();
         s.frames_out = self.publ.sent();
         s.fault = u32::from(feedback.fault_code.iter().any(|&c| c != 0));
+        s.rejected = self.rejected;
+        self.started.status.set_wait_stats(self.sub.wait_stats());
         self.started.status.frame_done()
     }
 
@@ -136,7 +168,7 @@ impl ServoNode {
 
     /// Run until a termination request.
     pub fn run(mut self) -> anyhow::Result<()> {
-        while !self.started.stop_requested() {
+        while self.started.keep_running()? {
             self.frame()?;
         }
         self.started.stopping();

@@ -80,7 +80,7 @@ impl WashoutNode {
 
     /// Run until a termination request.
     pub fn run(mut self) -> anyhow::Result<()> {
-        while !self.started.stop_requested() {
+        while self.started.keep_running()? {
             self.frame()?;
         }
         self.started.stopping();

@@ -26,6 +26,10 @@ pub struct GraphConfig {
     /// The input reader counts a wake-up as an overrun when it is later than
     /// this after its absolute frame time, ms.
     pub overrun_threshold_ms: f64,
+    /// A process counts a stall when a wait ends (or the input's clock
+    /// wakes) later than this after it was due: the process, the graph or
+    /// the host was frozen. ms.
+    pub stall_threshold_ms: f64,
     /// Safety supervisor.
     pub supervisor: SupervisorConfig,
 }
@@ -175,6 +179,9 @@ impl Default for GraphConfig {
             // Half a frame: cyclictest on this VM shows p99.9 ≈ 3 ms, so a
             // wake-up 10 ms late is a real overrun, not scheduler noise.
             overrun_threshold_ms: 10.0,
+            // 50 ms: 2.5 frames, far above a late wake-up on this VM (p99.9
+            // ≈ 3 ms) and below the shortest freeze worth reporting.
+            stall_threshold_ms: 50.0,
             supervisor: SupervisorConfig::default(),
         }
     }
@@ -254,12 +261,23 @@ impl GraphConfig {
             "an integer from 1 to 500",
         )?;
         check_range(
+            "graph.stall_threshold_ms",
+            self.stall_threshold_ms,
+            5.0,
+            10_000.0,
+        )?;
+        check_range(
             "graph.overrun_threshold_ms",
             self.overrun_threshold_ms,
             0.0,
             1000.0,
         )?;
         self.supervisor.validate()
+    }
+
+    /// The stall threshold, ns.
+    pub fn stall_threshold_ns(&self) -> u64 {
+        (self.stall_threshold_ms * 1e6).round() as u64
     }
 
     /// Period plus grace, ns: how long a link may stay silent.
