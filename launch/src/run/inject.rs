@@ -66,7 +66,7 @@ pub fn parse_duration(text: &str) -> Option<Duration> {
         return None;
     };
     let v: f64 = num.parse().ok()?;
-    (v.is_finite() && v >= 0.0 && v < 1e6).then(|| Duration::from_secs_f64(v * scale))
+    (0.0..1e6).contains(&v).then(|| Duration::from_secs_f64(v * scale))
 }
 
 impl FromStr for Injection {
