@@ -12,7 +12,6 @@ use std::time::{Duration, Instant};
 
 use hexacue_common::config::Config;
 use hexacue_common::wire::{LegCommand, ServoFeedback, Topic};
-use hexacue_kinematics::StewartPlatform;
 use hexacue_runtime::cleanup::graph_files;
 use hexacue_runtime::graph::Graph;
 use hexacue_runtime::ports::{Frame, FrameSubscriber, MONITOR_BUFFER};
@@ -154,18 +153,11 @@ impl Outcome {
     fn check(&self, from_s: f64, back_within_s: f64) -> (f64, f64) {
         let cfg = Config::default();
         assert_legs_within_limits(&self.legs, &cfg);
-        let rig = StewartPlatform::new(&cfg.kinematics).expect("rig");
-        let v_max = cfg.graph.supervisor.leg_velocity_max_mps;
+        let mut check = hexacue::soak::LimitCheck::new(&cfg).expect("limits");
         for f in &self.feedback {
-            for i in 0..6 {
-                let (l, v) = (f.value.actual_leg_m[i], f.value.actual_velocity_mps[i]);
-                assert!(
-                    l >= rig.leg_min_m() && l <= rig.leg_max_m(),
-                    "actual leg {l}"
-                );
-                assert!(v.abs() <= v_max * 1.2, "actual leg velocity {v}");
-            }
+            check.feedback(&f.value);
         }
+        assert_eq!(check.violations.total(), 0, "{:?}", check.violations);
         let tr = self.transitions();
         let left = tr
             .iter()

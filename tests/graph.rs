@@ -15,10 +15,8 @@ use std::time::{Duration, Instant};
 
 use hexacue::chain::Chain;
 use hexacue_common::config::Config;
-use hexacue_common::constants::FRAME_PERIOD_S;
 use hexacue_common::wire::{
-    status_service, DriverInput, LegCommand, PlatformCommand, ProcessStatus, SupervisorState,
-    Topic, ENABLE_ON,
+    status_service, DriverInput, LegCommand, PlatformCommand, ProcessStatus, SupervisorState, Topic,
 };
 use hexacue_common::Pose;
 use hexacue_input::Scenario;
@@ -272,39 +270,14 @@ fn the_default_graph_runs_end_to_end_within_limits() {
     let _ = remove_unused_domain(&p);
 }
 
-/// Every leg command within the supervisor's limits; on the 20 ms frame grid
-/// while the drives follow (three consecutive `ENABLE_ON` commands), the
-/// velocity and acceleration limits too.
+/// Every leg command within the supervisor's limits (the soak's
+/// [`LimitCheck`](hexacue::soak::LimitCheck)).
 pub(crate) fn assert_legs_within_limits(leg_frames: &[Frame<LegCommand>], cfg: &Config) {
-    let rig = StewartPlatform::new(&cfg.kinematics).expect("rig");
-    let sup = &cfg.graph.supervisor;
-    let (lo, hi) = (
-        rig.leg_min_m() + sup.leg_margin_m,
-        rig.leg_max_m() - sup.leg_margin_m,
-    );
-    for w in leg_frames.windows(3) {
-        for l in w[2].value.leg_length_m {
-            assert!(
-                (lo - 1e-9..=hi + 1e-9).contains(&l),
-                "leg {l} outside [{lo}, {hi}]"
-            );
-        }
-        if w.iter().all(|f| f.value.enable == ENABLE_ON) {
-            for i in 0..6 {
-                let v1 = (w[1].value.leg_length_m[i] - w[0].value.leg_length_m[i]) / FRAME_PERIOD_S;
-                let v2 = (w[2].value.leg_length_m[i] - w[1].value.leg_length_m[i]) / FRAME_PERIOD_S;
-                assert!(
-                    v2.abs() <= sup.leg_velocity_max_mps * (1.0 + 1e-6),
-                    "velocity {v2}"
-                );
-                let a = (v2 - v1) / FRAME_PERIOD_S;
-                assert!(
-                    a.abs() <= sup.leg_acceleration_max_mps2 * (1.0 + 1e-6),
-                    "acceleration {a}"
-                );
-            }
-        }
+    let mut check = hexacue::soak::LimitCheck::new(cfg).expect("limits");
+    for f in leg_frames {
+        check.command(&f.value);
     }
+    assert_eq!(check.violations.total(), 0, "{:?}", check.violations);
 }
 
 /// `hexacue ctl status` output.

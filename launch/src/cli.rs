@@ -67,6 +67,9 @@ pub enum Command {
     Run(crate::run::RunArgs),
     /// Talk to a running graph's supervisor: engage, park, estop, reset, status.
     Ctl(crate::ctl::CtlArgs),
+    /// The graph under random faults and background load, run after run:
+    /// recoveries, limit violations, detection and recovery times.
+    Soak(crate::soak::SoakArgs),
     /// Run one process of the graph (what `hexacue run` starts; for
     /// launch/manual.sh and debugging).
     #[command(subcommand, hide = true)]
@@ -186,6 +189,7 @@ fn dispatch(cli: Cli) -> Result<i32> {
         Command::Sim(args) => sim::run(&cfg, &args),
         Command::Run(args) => crate::run::run_command(args, &global),
         Command::Ctl(args) => crate::ctl::ctl_command(args),
+        Command::Soak(args) => crate::soak::run(&cfg, &args),
         Command::Node(node) => node.run(cfg).map(|()| exit::OK),
     }
 }

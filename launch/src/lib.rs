@@ -12,3 +12,4 @@ pub mod exit;
 pub mod geometry_cmd;
 pub mod run;
 pub mod sim;
+pub mod soak;

@@ -66,7 +66,9 @@ pub fn parse_duration(text: &str) -> Option<Duration> {
         return None;
     };
     let v: f64 = num.parse().ok()?;
-    (0.0..1e6).contains(&v).then(|| Duration::from_secs_f64(v * scale))
+    (0.0..1e6)
+        .contains(&v)
+        .then(|| Duration::from_secs_f64(v * scale))
 }
 
 impl FromStr for Injection {

@@ -223,17 +223,30 @@ impl Monitor {
                 *last = Some(h.seq);
                 lat.push(h.publish_time_ns.saturating_sub(h.origin_time_ns));
             }
+            // New drive faults, one line per code: "axes 1, 2, 3: …".
+            let mut new: Vec<(u16, Vec<usize>)> = Vec::new();
             for (i, &code) in f.value.fault_code.iter().enumerate() {
                 if code != axis_faults[i] {
                     if code != 0 {
-                        noted.push((
-                            h.publish_time_ns,
-                            format!("axis {}", i + 1),
-                            format!("{} {code:#06x}", drive_fault_name(code)),
-                        ));
+                        match new.iter_mut().find(|(c, _)| *c == code) {
+                            Some((_, axes)) => axes.push(i + 1),
+                            None => new.push((code, vec![i + 1])),
+                        }
                     }
                     axis_faults[i] = code;
                 }
+            }
+            for (code, axes) in new {
+                let list: Vec<String> = axes.iter().map(|a| a.to_string()).collect();
+                noted.push((
+                    h.publish_time_ns,
+                    format!(
+                        "{} {}",
+                        if axes.len() == 1 { "axis" } else { "axes" },
+                        list.join(",")
+                    ),
+                    format!("{} {code:#06x}", drive_fault_name(code)),
+                ));
             }
         })?;
         self.latencies_ns.extend(lat);

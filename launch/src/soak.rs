@@ -1,0 +1,684 @@
+//! `hexacue soak`: the graph under random faults and a background load of
+//! its own, run after run, and what it did — faults injected, recoveries,
+//! limit violations (must be 0), the worst detection and recovery times,
+//! runs that ended in a latched fault, restarts given up.
+//!
+//! Each run is `hexacue run` (this executable) with random `--inject`
+//! specs, watched by an observer on the leg commands and the servo feedback
+//! ([`LimitCheck`]); the load is a busy loop per CPU and a thread writing
+//! and syncing files. `--faults 0 --runs 20` is the main job under load.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use hexacue_common::config::Config;
+use hexacue_common::constants::FRAME_PERIOD_S;
+use hexacue_common::wire::{LegCommand, ServoFeedback, Topic, ENABLE_ON};
+use hexacue_common::UsageError;
+use hexacue_kinematics::StewartPlatform;
+use hexacue_runtime::graph::Graph;
+use hexacue_runtime::ports::{FrameSubscriber, MONITOR_BUFFER};
+use serde::Serialize;
+
+/// `hexacue soak` arguments.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SoakArgs {
+    /// Length of each run, s (default: the built-in ride, ended by the ride).
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// Random faults per run (kill, stop, exit, nan on random processes).
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub faults: u32,
+    /// Runs.
+    #[arg(long, default_value_t = 1, value_name = "R")]
+    pub runs: u32,
+    /// No background load.
+    #[arg(long)]
+    pub no_load: bool,
+    /// Seed of the fault schedule.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub seed: u64,
+    /// Write the report as JSON to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Keep each run's launcher log (stderr) in this directory.
+    #[arg(long, value_name = "DIR")]
+    pub logs: Option<PathBuf>,
+}
+
+/// Leg-limit violations seen by an observer.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Violations {
+    /// Leg commands outside the range less the margin.
+    pub command_length: u64,
+    /// Leg commands above the velocity limit (on the frame grid, enabled).
+    pub command_velocity: u64,
+    /// ... above the acceleration limit.
+    pub command_acceleration: u64,
+    /// Emulated legs outside the stroke.
+    pub actual_length: u64,
+    /// Emulated legs faster than 1.2 × the velocity limit.
+    pub actual_velocity: u64,
+}
+
+/// What the check saw that is no violation.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Seen {
+    /// Leg commands with a NaN or infinite value (poisoned: the servo
+    /// refuses them, nothing moves).
+    pub command_non_finite: u64,
+    /// Leg commands checked.
+    pub commands: u64,
+    /// Feedback samples checked (NaN ones are skipped and counted here).
+    pub feedback: u64,
+    /// Non-finite feedback samples.
+    pub feedback_non_finite: u64,
+}
+
+impl Violations {
+    /// All of them.
+    pub fn total(&self) -> u64 {
+        self.command_length
+            + self.command_velocity
+            + self.command_acceleration
+            + self.actual_length
+            + self.actual_velocity
+    }
+}
+
+/// Checks every leg command and every feedback sample against the limits:
+/// commanded lengths within the supervisor's range, commanded velocity and
+/// acceleration on the 20 ms grid while the drives follow (three
+/// consecutive `ENABLE_ON` commands), emulated legs within the stroke and
+/// below 1.2 × the velocity limit.
+#[derive(Debug, Clone)]
+pub struct LimitCheck {
+    lo_m: f64,
+    hi_m: f64,
+    min_m: f64,
+    max_m: f64,
+    v_max: f64,
+    a_max: f64,
+    last: [Option<LegCommand>; 2],
+    /// What broke which limit.
+    pub violations: Violations,
+    /// What was checked.
+    pub seen: Seen,
+}
+
+impl LimitCheck {
+    /// The limits of `cfg`.
+    pub fn new(cfg: &Config) -> Result<LimitCheck> {
+        let rig = StewartPlatform::new(&cfg.kinematics)?;
+        let s = &cfg.graph.supervisor;
+        Ok(LimitCheck {
+            lo_m: rig.leg_min_m() + s.leg_margin_m,
+            hi_m: rig.leg_max_m() - s.leg_margin_m,
+            min_m: rig.leg_min_m(),
+            max_m: rig.leg_max_m(),
+            v_max: s.leg_velocity_max_mps * (1.0 + 1e-6),
+            a_max: s.leg_acceleration_max_mps2 * (1.0 + 1e-6),
+            last: [None, None],
+            violations: Violations::default(),
+            seen: Seen::default(),
+        })
+    }
+
+    /// One leg command, in publish order. A non-finite one (poisoned) is
+    /// counted, not checked: the servo refuses it.
+    pub fn command(&mut self, c: &LegCommand) {
+        self.seen.commands += 1;
+        if c.leg_length_m.iter().any(|l| !l.is_finite()) {
+            self.seen.command_non_finite += 1;
+            self.last = [None, None];
+            return;
+        }
+        let v = &mut self.violations;
+        if c.leg_length_m
+            .iter()
+            .any(|&l| !(l >= self.lo_m - 1e-9 && l <= self.hi_m + 1e-9))
+        {
+            v.command_length += 1;
+        }
+        if let [Some(a), Some(b)] = self.last {
+            if [a.enable, b.enable, c.enable]
+                .iter()
+                .all(|&e| e == ENABLE_ON)
+            {
+                for i in 0..6 {
+                    let v1 = (b.leg_length_m[i] - a.leg_length_m[i]) / FRAME_PERIOD_S;
+                    let v2 = (c.leg_length_m[i] - b.leg_length_m[i]) / FRAME_PERIOD_S;
+                    if v2.abs() > self.v_max {
+                        v.command_velocity += 1;
+                    }
+                    if ((v2 - v1) / FRAME_PERIOD_S).abs() > self.a_max {
+                        v.command_acceleration += 1;
+                    }
+                }
+            }
+        }
+        self.last = [self.last[1], Some(*c)];
+    }
+
+    /// One servo feedback sample (a poisoned one is counted, not checked).
+    pub fn feedback(&mut self, f: &ServoFeedback) {
+        self.seen.feedback += 1;
+        if f.actual_leg_m
+            .iter()
+            .chain(&f.actual_velocity_mps)
+            .any(|x| !x.is_finite())
+        {
+            self.seen.feedback_non_finite += 1;
+            return;
+        }
+        for i in 0..6 {
+            let (l, vel) = (f.actual_leg_m[i], f.actual_velocity_mps[i]);
+            if !(l >= self.min_m && l <= self.max_m) {
+                self.violations.actual_length += 1;
+            }
+            if vel.is_nan() || vel.abs() > self.v_max * 1.2 {
+                self.violations.actual_velocity += 1;
+            }
+        }
+    }
+}
+
+/// One injected fault and what followed.
+#[derive(Debug, Clone, Serialize)]
+pub struct FaultOutcome {
+    /// The spec.
+    pub spec: String,
+    /// When, s after the launcher's start.
+    pub at_s: f64,
+    /// The supervisor was running when it came.
+    pub while_running: bool,
+    /// From the fault to the supervisor leaving running (or the launcher
+    /// seeing the death), s.
+    pub detected_after_s: Option<f64>,
+    /// From the fault back to running, s.
+    pub running_after_s: Option<f64>,
+}
+
+/// One run.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunOutcome {
+    /// Run number.
+    pub run: u32,
+    /// `hexacue run`'s exit code.
+    pub exit_code: i32,
+    /// Why it ended.
+    pub ended_by: String,
+    /// The supervisor's state at the end.
+    pub final_state: String,
+    /// Its latched fault at the end.
+    pub final_fault: String,
+    /// Restarts per process.
+    pub restarts: u64,
+    /// A process exhausted its restarts.
+    pub gave_up: bool,
+    /// Faults and their outcome.
+    pub faults: Vec<FaultOutcome>,
+    /// Limit violations.
+    pub violations: Violations,
+    /// Stalls reported by the processes.
+    pub stalls: u64,
+    /// End-to-end latency p99.9, ms.
+    pub latency_p99_9_ms: f64,
+}
+
+/// The report.
+#[derive(Debug, Clone, Serialize)]
+pub struct SoakReport {
+    /// Runs.
+    pub runs: Vec<RunOutcome>,
+    /// Faults injected in all.
+    pub faults_injected: usize,
+    /// Faults after which the supervisor was running again.
+    pub recoveries: usize,
+    /// Limit violations in all (must be 0).
+    pub limit_violations: u64,
+    /// Worst detection time, s.
+    pub worst_detection_s: f64,
+    /// Worst time back to running, s.
+    pub worst_recovery_s: f64,
+    /// Runs that ended parked.
+    pub ended_parked: usize,
+    /// Runs that ended in a latched fault.
+    pub ended_in_fault: usize,
+    /// Runs in which a process exhausted its restarts.
+    pub restarts_given_up: usize,
+    /// Background load was on.
+    pub load: bool,
+}
+
+/// A small deterministic generator (xorshift64*).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        let mut x = self.0;
+        x ^= x >> 12;
+        x ^= x << 25;
+        x ^= x >> 27;
+        self.0 = x;
+        x.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    fn below(&mut self, n: u64) -> u64 {
+        self.next() % n.max(1)
+    }
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+const PROCESSES: [&str; 5] = ["input", "dynamics", "washout", "kinematics", "servo"];
+
+/// `faults` random specs over `length_s`: evenly spread with jitter,
+/// random kinds and processes; no process crashes (kill, exit) more than
+/// twice within a minute (the default restart budget is 3 per minute).
+pub fn schedule(seed: u64, faults: u32, length_s: f64) -> Vec<String> {
+    let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
+    let (first, last) = (5.0, (length_s - 5.0).max(5.0));
+    let gap = (last - first) / f64::from(faults.max(1));
+    let mut crashes: Vec<(usize, f64)> = Vec::new();
+    (0..faults)
+        .map(|k| {
+            let at = first + gap * (f64::from(k) + rng.uniform(0.1, 0.6));
+            let p = rng.below(5) as usize;
+            let mut kind = ["kill", "stop", "exit", "nan"][rng.below(4) as usize];
+            let recent = crashes
+                .iter()
+                .filter(|(q, t)| *q == p && at - t < 60.0)
+                .count();
+            if matches!(kind, "kill" | "exit") {
+                if recent >= 2 {
+                    kind = "stop";
+                } else {
+                    crashes.push((p, at));
+                }
+            }
+            let at_ms = (at * 1000.0).round() as u64;
+            match kind {
+                "stop" => format!("stop:{}@{at_ms}ms+{}ms", PROCESSES[p], 200 + rng.below(600)),
+                "nan" => format!("nan:{}@{at_ms}ms+{}ms", PROCESSES[p], 500 + rng.below(1500)),
+                _ => format!("{kind}:{}@{at_ms}ms", PROCESSES[p]),
+            }
+        })
+        .collect()
+}
+
+/// A busy loop per CPU and a thread writing and syncing 4 MiB files, until
+/// dropped.
+struct Load {
+    stop: Arc<AtomicBool>,
+    threads: Vec<std::thread::JoinHandle<()>>,
+}
+
+impl Load {
+    fn start(dir: &Path) -> Load {
+        let stop = Arc::new(AtomicBool::new(false));
+        let cpus = std::thread::available_parallelism().map_or(2, |n| n.get());
+        let mut threads = Vec::new();
+        for _ in 0..cpus {
+            let s = stop.clone();
+            threads.push(std::thread::spawn(move || {
+                let mut x = 1u64;
+                while !s.load(Ordering::Relaxed) {
+                    for _ in 0..100_000 {
+                        x = std::hint::black_box(
+                            x.wrapping_mul(6364136223846793005).wrapping_add(1),
+                        );
+                    }
+                }
+            }));
+        }
+        let s = stop.clone();
+        let file = dir.join("load.bin");
+        threads.push(std::thread::spawn(move || {
+            let block = vec![0x5au8; 4 << 20];
+            while !s.load(Ordering::Relaxed) {
+                if let Ok(mut f) = std::fs::File::create(&file) {
+                    let _ = f.write_all(&block);
+                    let _ = f.sync_all();
+                }
+                let _ = std::fs::remove_file(&file);
+            }
+        }));
+        Load { stop, threads }
+    }
+}
+
+impl Drop for Load {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+    }
+}
+
+/// Run `hexacue soak`.
+pub fn run(cfg: &Config, args: &SoakArgs) -> Result<i32> {
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d >= 15.0) {
+            return Err(UsageError(format!("--duration {d}: at least 15 s")).into());
+        }
+    }
+    if args.faults > 0 && args.duration.is_none() {
+        return Err(
+            UsageError("--faults needs --duration (the faults are spread over it)".into()).into(),
+        );
+    }
+    let dir = std::env::temp_dir().join(format!("hexacue-soak-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    if let Some(l) = &args.logs {
+        std::fs::create_dir_all(l).with_context(|| format!("creating {}", l.display()))?;
+    }
+    let load = (!args.no_load).then(|| Load::start(&dir));
+    let mut runs = Vec::new();
+    for run in 0..args.runs {
+        let specs = match args.duration {
+            Some(d) => schedule(args.seed.wrapping_add(u64::from(run)), args.faults, d),
+            None => Vec::new(),
+        };
+        let r = one_run(cfg, args, run, &specs, &dir)?;
+        eprintln!(
+            "hexacue soak: run {}: exit {}, ended by {}, supervisor {} ({}), {} faults, {} recovered, {} violations, {} restarts",
+            run + 1,
+            r.exit_code,
+            r.ended_by,
+            r.final_state,
+            r.final_fault,
+            r.faults.len(),
+            r.faults.iter().filter(|f| f.running_after_s.is_some()).count(),
+            r.violations.total(),
+            r.restarts
+        );
+        runs.push(r);
+    }
+    drop(load);
+    let _ = std::fs::remove_dir_all(&dir);
+    let all = || runs.iter().flat_map(|r| r.faults.iter());
+    let worst = |f: fn(&FaultOutcome) -> Option<f64>| all().filter_map(f).fold(0.0, f64::max);
+    let report = SoakReport {
+        faults_injected: all().count(),
+        recoveries: all().filter(|f| f.running_after_s.is_some()).count(),
+        limit_violations: runs.iter().map(|r| r.violations.total()).sum(),
+        worst_detection_s: worst(|f| f.detected_after_s),
+        worst_recovery_s: worst(|f| f.running_after_s),
+        ended_parked: runs.iter().filter(|r| r.final_state == "parked").count(),
+        ended_in_fault: runs.iter().filter(|r| r.final_state == "fault").count(),
+        restarts_given_up: runs.iter().filter(|r| r.gave_up).count(),
+        load: !args.no_load,
+        runs,
+    };
+    println!(
+        "soak: {} runs{}: {} faults injected, {} recovered to running, {} limit violations, worst detection {:.3} s, worst back to running {:.2} s, {} ended parked, {} ended in a latched fault, {} with restarts given up",
+        report.runs.len(),
+        if report.load { " under load" } else { "" },
+        report.faults_injected,
+        report.recoveries,
+        report.limit_violations,
+        report.worst_detection_s,
+        report.worst_recovery_s,
+        report.ended_parked,
+        report.ended_in_fault,
+        report.restarts_given_up
+    );
+    if let Some(p) = &args.json {
+        let text = serde_json::to_string_pretty(&report)?;
+        std::fs::write(p, text + "\n").with_context(|| format!("writing {}", p.display()))?;
+    }
+    let bad = report.limit_violations > 0 || report.ended_parked < report.runs.len();
+    Ok(if bad { 1 } else { 0 })
+}
+
+fn one_run(
+    cfg: &Config,
+    args: &SoakArgs,
+    run: u32,
+    specs: &[String],
+    dir: &Path,
+) -> Result<RunOutcome> {
+    let prefix = format!("soak{}r{run}", std::process::id());
+    let json = dir.join(format!("run{run}.json"));
+    let log = match &args.logs {
+        Some(l) => l.join(format!("run{run}.log")),
+        None => dir.join(format!("run{run}.log")),
+    };
+    let g = Graph::join(&prefix, "soak-observer")?;
+    let mut legs = FrameSubscriber::<LegCommand>::create_named(
+        &g,
+        LegCommand::SERVICE,
+        0,
+        MONITOR_BUFFER,
+        None,
+    )?;
+    let mut fb = FrameSubscriber::<ServoFeedback>::create_named(
+        &g,
+        ServoFeedback::SERVICE,
+        0,
+        MONITOR_BUFFER,
+        None,
+    )?;
+    let mut cmd = Command::new("/proc/self/exe");
+    cmd.args(["run", "--quiet", "--prefix", &prefix, "--summary-json"])
+        .arg(&json);
+    if let Some(d) = args.duration {
+        cmd.arg("--duration").arg(d.to_string());
+    }
+    for s in specs {
+        cmd.arg("--inject").arg(s);
+    }
+    let mut child = cmd
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&log)?)
+        .spawn()
+        .context("starting hexacue run")?;
+    let mut check = LimitCheck::new(cfg)?;
+    let t0 = Instant::now();
+    let status = loop {
+        legs.drain(|f| check.command(&f.value))?;
+        fb.drain(|f| check.feedback(&f.value))?;
+        if let Some(st) = child.try_wait()? {
+            break st;
+        }
+        if t0.elapsed() > Duration::from_secs(3600) {
+            let _ = child.kill();
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    drop((legs, fb, g));
+    let _ = hexacue_runtime::cleanup::remove_unused_domain(&prefix);
+    let text = std::fs::read_to_string(&json).unwrap_or_default();
+    let s: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+    let transitions: Vec<(f64, String, String)> = s["supervisor"]["transitions"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .map(|t| {
+                    (
+                        t["t_s"].as_f64().unwrap_or(0.0),
+                        t["from"].as_str().unwrap_or("").to_string(),
+                        t["to"].as_str().unwrap_or("").to_string(),
+                    )
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let events: Vec<(f64, String)> = s["events"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .map(|e| {
+                    (
+                        e["t_s"].as_f64().unwrap_or(0.0),
+                        format!(
+                            "{} {}",
+                            e["source"].as_str().unwrap_or(""),
+                            e["what"].as_str().unwrap_or("")
+                        ),
+                    )
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let injected: Vec<f64> = events
+        .iter()
+        .filter(|(_, w)| w.contains(" injected "))
+        .map(|e| e.0)
+        .collect();
+    let faults = specs
+        .iter()
+        .enumerate()
+        .map(|(k, spec)| {
+            let at = injected.get(k).copied().unwrap_or(f64::NAN);
+            let next = injected.get(k + 1).copied().unwrap_or(f64::INFINITY);
+            outcome(spec, at, next, &transitions, &events)
+        })
+        .collect();
+    let state = |t: &str| t.to_string();
+    Ok(RunOutcome {
+        run: run + 1,
+        exit_code: status.code().unwrap_or(-1),
+        ended_by: s["ended_by"].as_str().map_or("?".into(), state),
+        final_state: s["supervisor"]["final_state"]
+            .as_str()
+            .map_or("?".into(), state),
+        final_fault: s["supervisor"]["fault"].as_str().map_or("?".into(), state),
+        restarts: s["restarts"]
+            .as_object()
+            .map_or(0, |m| m.values().filter_map(|v| v.as_u64()).sum()),
+        gave_up: s["ended_by"] == "failure",
+        faults,
+        violations: check.violations,
+        stalls: s["processes"]
+            .as_array()
+            .map_or(0, |a| a.iter().filter_map(|p| p["stalls"].as_u64()).sum()),
+        latency_p99_9_ms: s["latency_input_to_servo"]["p99_9_ms"]
+            .as_f64()
+            .unwrap_or(0.0),
+    })
+}
+
+/// What followed a fault injected at `at` (until the next one at `next`):
+/// the first moment the supervisor left running (or the death was seen),
+/// the first return to running. A fault the chain absorbed (the supervisor
+/// never left running) is recovered at once.
+fn outcome(
+    spec: &str,
+    at: f64,
+    next: f64,
+    transitions: &[(f64, String, String)],
+    events: &[(f64, String)],
+) -> FaultOutcome {
+    let transitions: Vec<_> = transitions
+        .iter()
+        .filter(|t| t.0 < next || t.0 <= at)
+        .cloned()
+        .collect();
+    let events: Vec<_> = events.iter().filter(|e| e.0 < next).cloned().collect();
+    let state_at = transitions
+        .iter()
+        .take_while(|t| t.0 <= at)
+        .last()
+        .map_or("", |t| t.2.as_str());
+    let while_running = state_at == "running";
+    let left = transitions
+        .iter()
+        .find(|t| t.0 >= at && t.1 == "running")
+        .map(|t| t.0);
+    let died = events
+        .iter()
+        .find(|(t, w)| *t >= at && w.contains(" exited "))
+        .map(|e| e.0);
+    let detected = match (left, died) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    };
+    let back = match left {
+        None if while_running => Some(0.0),
+        _ => transitions
+            .iter()
+            .find(|t| t.0 > at && t.2 == "running")
+            .map(|t| t.0 - at),
+    };
+    FaultOutcome {
+        spec: spec.to_string(),
+        at_s: at,
+        while_running,
+        detected_after_s: detected.map(|d| d - at),
+        running_after_s: back,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_schedule_is_seeded_spread_and_keeps_the_restart_budget() {
+        let a = schedule(7, 100, 600.0);
+        assert_eq!(a, schedule(7, 100, 600.0));
+        assert_ne!(a, schedule(8, 100, 600.0));
+        assert_eq!(a.len(), 100);
+        let mut crashes: Vec<(String, f64)> = Vec::new();
+        for spec in &a {
+            let i: crate::run::inject::Injection = spec.parse().expect("valid spec");
+            let t = i.at.as_secs_f64();
+            assert!((5.0..595.0).contains(&t), "{spec}");
+            if matches!(
+                i.kind,
+                crate::run::inject::FaultKind::Kill | crate::run::inject::FaultKind::Exit
+            ) {
+                let n = crashes
+                    .iter()
+                    .filter(|(p, c)| *p == i.process && t - c < 60.0)
+                    .count();
+                assert!(
+                    n < 2,
+                    "{spec}: a third crash of {} within a minute",
+                    i.process
+                );
+                crashes.push((i.process.clone(), t));
+            }
+        }
+    }
+
+    #[test]
+    fn the_limit_check_counts_each_kind() {
+        let cfg = Config::default();
+        let mut c = LimitCheck::new(&cfg).expect("check");
+        let n = cfg.kinematics.neutral_leg_length_m();
+        let cmd = |l: f64| LegCommand {
+            leg_length_m: [l; 6],
+            enable: ENABLE_ON,
+            ..LegCommand::default()
+        };
+        for l in [n, n, n + 0.001, n + 0.002] {
+            c.command(&cmd(l));
+        }
+        assert_eq!(c.violations.total(), 0);
+        c.command(&cmd(n + 0.1)); // a 98 mm step in a frame
+        assert!(c.violations.command_velocity > 0 && c.violations.command_acceleration > 0);
+        let before = c.violations;
+        c.command(&cmd(f64::NAN));
+        assert_eq!(
+            c.violations, before,
+            "a poisoned command is refused by the servo"
+        );
+        assert_eq!(c.seen.command_non_finite, 1);
+        c.command(&cmd(n + 1.0));
+        assert!(c.violations.command_length > 0);
+        c.feedback(&ServoFeedback {
+            actual_leg_m: [10.0; 6],
+            ..ServoFeedback::default()
+        });
+        assert_eq!(c.violations.actual_length, 6);
+    }
+}
