@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::rider::{FallConfig, RiderConfig, SteeringConfig};
 use super::{check, check_all, check_range, ConfigError};
 
 /// `[dynamics]` section.
@@ -37,7 +38,13 @@ pub struct DynamicsConfig {
     pub limits: LimitsConfig,
     /// Rider-balanced lean.
     pub lean: LeanConfig,
-    /// Blend from the kinematic to the dynamic single-track model.
+    /// The rider's power (critical-power model).
+    pub rider: RiderConfig,
+    /// Handlebar rate limit and lag.
+    pub steering: SteeringConfig,
+    /// Capsize detection and the fall.
+    pub fall: FallConfig,
+    /// Tyre slip at low speed.
     pub low_speed: LowSpeedConfig,
     /// RK4 integrator.
     pub integrator: IntegratorConfig,
@@ -106,17 +113,17 @@ pub struct LeanConfig {
     pub max_deg: f64,
 }
 
-/// `[dynamics.low_speed]`.
+/// `[dynamics.low_speed]`: the tyres' slip angles are lateral slip
+/// velocities over the horizontal speed, but never over less than
+/// `slip_reference_mps`: at walking pace the tyres act as stiff dampers of
+/// the lateral slip (a few cm/s of slip carry the turn), so the single-track
+/// model runs down to standstill without dividing by zero and follows the
+/// kinematic (no-slip) turn r = u·tan δ/L there.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LowSpeedConfig {
-    /// Below this speed the kinematic model alone moves the bicycle, m/s.
-    pub kinematic_below_mps: f64,
-    /// Above this speed the dynamic model alone is used, m/s.
-    pub dynamic_above_mps: f64,
-    /// Time constant with which the tyre model's v and r relax to the
-    /// kinematic values where the tyre model is off, s.
-    pub relax_time_s: f64,
+    /// Smallest speed the slip angles are referred to, m/s.
+    pub slip_reference_mps: f64,
 }
 
 /// `[dynamics.integrator]`: a frame of dt is integrated by RK4 in
@@ -198,6 +205,9 @@ impl Default for DynamicsConfig {
             resistance: ResistanceConfig::default(),
             limits: LimitsConfig::default(),
             lean: LeanConfig::default(),
+            rider: RiderConfig::default(),
+            steering: SteeringConfig::default(),
+            fall: FallConfig::default(),
             low_speed: LowSpeedConfig::default(),
             integrator: IntegratorConfig::default(),
             terrain: TerrainConfig::default(),
@@ -265,11 +275,10 @@ impl Default for LeanConfig {
 impl Default for LowSpeedConfig {
     fn default() -> Self {
         LowSpeedConfig {
-            // The blend band of the brief (1–2 m/s); domain.md: switch below ~0.1–1 m/s.
-            kinematic_below_mps: 1.0,
-            dynamic_above_mps: 2.0,
-            // Fast next to the ≈ 1 s lean dynamics; 1/τ = 20 /s is in the substep choice.
-            relax_time_s: 0.05,
+            // The top of the former 1–2 m/s kinematic blend: the tyre modes' stiffness
+            // peaks there (|λ| ≈ 514 /s·(1 m/s)/2 m/s = 257 /s: 3 RK4 substeps per
+            // 20 ms frame), and at 1 m/s with full lock the turn's slip is ≈ 1 cm/s.
+            slip_reference_mps: 2.0,
         }
     }
 }
@@ -339,6 +348,9 @@ impl DynamicsConfig {
         self.resistance.validate()?;
         self.limits.validate()?;
         self.lean.validate()?;
+        self.rider.validate()?;
+        self.steering.validate()?;
+        self.fall.validate(self.tyre.friction_coeff)?;
         self.low_speed.validate()?;
         self.integrator.validate()?;
         self.terrain.validate()
@@ -418,26 +430,12 @@ impl LeanConfig {
 
 impl LowSpeedConfig {
     fn validate(&self) -> Result<(), ConfigError> {
-        let p = "dynamics.low_speed";
         check_range(
-            &format!("{p}.kinematic_below_mps"),
-            self.kinematic_below_mps,
-            0.1,
+            "dynamics.low_speed.slip_reference_mps",
+            self.slip_reference_mps,
+            0.2,
             10.0,
-        )?;
-        let lo = self.kinematic_below_mps;
-        check(
-            &format!("{p}.dynamic_above_mps"),
-            self.dynamic_above_mps,
-            self.dynamic_above_mps.is_finite()
-                && self.dynamic_above_mps >= lo + 0.1
-                && self.dynamic_above_mps <= 20.0,
-            &format!(
-                "from dynamics.low_speed.kinematic_below_mps + 0.1 = {} to 20",
-                lo + 0.1
-            ),
-        )?;
-        check_range(&format!("{p}.relax_time_s"), self.relax_time_s, 0.005, 1.0)
+        )
     }
 }
 
@@ -568,8 +566,8 @@ mod tests {
         assert_eq!(err_key(&cfg), "dynamics.lean.damping_ratio");
 
         let mut cfg = DynamicsConfig::default();
-        cfg.low_speed.dynamic_above_mps = 0.5;
-        assert_eq!(err_key(&cfg), "dynamics.low_speed.dynamic_above_mps");
+        cfg.low_speed.slip_reference_mps = 0.1;
+        assert_eq!(err_key(&cfg), "dynamics.low_speed.slip_reference_mps");
 
         let mut cfg = DynamicsConfig::default();
         cfg.tyre.friction_coeff = 3.0;

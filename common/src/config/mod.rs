@@ -11,6 +11,7 @@ pub mod dynamics;
 mod error;
 pub mod graph;
 pub mod kinematics;
+pub mod rider;
 pub mod servo;
 pub mod sim;
 pub mod washout;

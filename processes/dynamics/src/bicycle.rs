@@ -1,18 +1,26 @@
-//! [`Bicycle`]: the per-frame API around the model — input sanitizing,
-//! adaptive RK4 substepping (`integrate.rs`) and the head-motion output.
+//! [`Bicycle`]: the per-frame API around the model — input sanitizing, the
+//! rider's hands and legs (`rider.rs`), adaptive RK4 substepping
+//! (`integrate.rs`), the fall state machine (`fall.rs`) and the head-motion
+//! output.
 
 use hexacue_common::config::dynamics::{DynamicsConfig, OutputFrame};
 use hexacue_common::wire::{DriverInput, VehicleMotion};
 
 use crate::error::DynamicsError;
+use crate::fall::Falls;
 use crate::integrate::advance;
-use crate::model::{eval_any, Controls, Params, Vector};
+use crate::model::{eval_any, ix, Controls, Params, Phase, Vector};
 use crate::near::Anchors;
-use crate::output::{kinematics, motion};
-use crate::state::{BicycleState, Derived};
+use crate::output::{kinematics, motion, reference_force};
+use crate::rider::{Rider, Steering};
+use crate::state::{BicycleState, Derived, EnergyAccount, RideStatus};
 
 /// Longest frame integrated in one call; longer `dt_s` is clamped (and counted), s.
 pub const MAX_DT_S: f64 = 0.1;
+
+/// Grip use (share of a tyre's friction circle) from which the tyres count
+/// as sliding in [`RideStatus::sliding`].
+pub const SLIDING_GRIP_USE: f64 = 0.95;
 
 /// Counters of sanitized inputs. Each offending field counts once per call.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -45,7 +53,12 @@ pub struct Bicycle {
     frame: OutputFrame,
     x: Vector,
     controls: Controls,
+    rider: Rider,
+    steering: Steering,
+    falls: Falls,
+    phase: Phase,
     state: BicycleState,
+    status: RideStatus,
     motion: VehicleMotion,
     faults: InputFaults,
     substeps: u32,
@@ -55,29 +68,42 @@ impl Bicycle {
     /// Validate `cfg` and build a bicycle at rest at the origin, heading +x.
     pub fn new(cfg: &DynamicsConfig) -> Result<Self, DynamicsError> {
         cfg.validate()?;
+        let params = Params::new(cfg);
+        let controls = Controls::new(&params, 0.0, 0.0, 0.0);
         let mut b = Bicycle {
-            params: Params::new(cfg),
+            params,
             frame: cfg.output_frame,
             x: Vector::zeros(),
-            controls: Controls::default(),
+            controls,
+            rider: Rider::new(&cfg.rider),
+            steering: Steering::new(&cfg.steering),
+            falls: Falls::new(&cfg.fall),
+            phase: Phase::Riding,
             state: BicycleState::default(),
+            status: RideStatus::default(),
             motion: VehicleMotion::default(),
             faults: InputFaults::default(),
             substeps: 0,
         };
-        b.refresh();
+        b.refresh(0.0);
         Ok(b)
     }
 
-    /// Advance one frame of `dt_s` (normally 0.02 s) with RK4 in equal
-    /// substeps, holding `input` constant, and return the motion at the
-    /// rider's head at the end of the frame. The substep count is
+    /// Advance one frame of `dt_s` (normally 0.02 s) and return the motion
+    /// at the rider's head at the end of the frame.
+    ///
+    /// The handlebar moves toward the steering input (lag, rate limit); the
+    /// pedal torque asks for a rear-wheel torque, delivered up to the
+    /// rider's available power over the speed and the rear tyre's grip.
+    /// RK4 then runs in equal substeps with these held, as many as
     /// max(⌈dt/max_substep_s⌉, ⌈dt·|λ_max(u)|/stability_factor⌉) from the
     /// frame-start state (see [`Bicycle::substeps`] and docs/dynamics.md):
     /// one at cruising speed, up to 3 just above the low-speed blend with
-    /// the defaults. The result depends only on the state, `input` and `dt_s`.
+    /// the defaults. Last, the rider's W′ balance and the fall state machine
+    /// advance. After a capsize the inputs are ignored until the rider rides
+    /// on. The result depends only on the state, `input` and `dt_s`.
     pub fn step(&mut self, input: &DriverInput, dt_s: f64) -> VehicleMotion {
-        self.controls = self.sanitize(input);
+        let (steer, torque, brake) = self.sanitize(input);
         let dt = if !dt_s.is_finite() || dt_s <= 0.0 {
             self.faults.bad_dt += 1;
             0.0
@@ -87,7 +113,15 @@ impl Bicycle {
         } else {
             dt_s
         };
+        let riding = self.phase == Phase::Riding;
+        let handlebar = self.steering.update(if riding { steer } else { 0.0 }, dt);
+        let (torque, brake) = if riding { (torque, brake) } else { (0.0, 0.0) };
+        let power = self.rider.available_power_w();
+        self.controls =
+            self.controls
+                .with_input(&self.params, handlebar, torque, brake, power, self.phase);
         self.substeps = 0;
+        let work_before = self.x[ix::E_RIDER];
         // The frame's transcendental functions, anchored at its start (near.rs).
         let mut anchors = Anchors::default();
         if dt > 0.0 {
@@ -99,7 +133,27 @@ impl Bicycle {
                 self.faults.rejected_steps += 1;
             }
         }
-        self.refresh_with(&mut anchors);
+        let mean_power = if dt > 0.0 {
+            (self.x[ix::E_RIDER] - work_before) / dt
+        } else {
+            0.0
+        };
+        if dt > 0.0 {
+            self.rider.after_frame(mean_power, dt);
+            let next = self
+                .falls
+                .after_frame(self.phase, &self.params, &mut self.x, dt);
+            if next != self.phase {
+                // A new phase starts with fresh anchors (the state may have been set).
+                anchors = Anchors::default();
+                self.phase = next;
+                self.controls.phase = next;
+                if next != Phase::Riding {
+                    (self.controls.drive_n, self.controls.brake) = (0.0, 0.0);
+                }
+            }
+        }
+        self.refresh_with(&mut anchors, mean_power);
         self.motion
     }
 
@@ -108,22 +162,72 @@ impl Bicycle {
         &self.state
     }
 
+    /// What the rider is doing: phase (riding, fallen, down), falls so far,
+    /// handlebar angle, drive and power, grip use and slide.
+    pub fn status(&self) -> &RideStatus {
+        &self.status
+    }
+
+    /// Energy accounts since construction, [`Bicycle::reset`] or
+    /// [`Bicycle::set_state`].
+    pub fn energy(&self) -> EnergyAccount {
+        EnergyAccount::from_vector(&self.x)
+    }
+
+    /// Kinetic energy of the planar motion ½m(u² + v²) + ½I_z·r² with the
+    /// bicycle's (blended) v and r, J.
+    pub fn kinetic_energy_j(&self) -> f64 {
+        let s = &self.state;
+        let p = &self.params;
+        0.5 * p.m * (s.speed_mps * s.speed_mps + s.lateral_velocity_mps * s.lateral_velocity_mps)
+            + 0.5 * p.iz * s.yaw_rate_rad_s * s.yaw_rate_rad_s
+    }
+
     /// Replace the state (tests, initial conditions). Pitch, pitch rate and
     /// bounce are recomputed from the distance; non-finite fields become 0
     /// and a negative speed becomes 0 (both counted in [`Bicycle::faults`]).
+    /// The bicycle is ridden (a fall in progress ends), the energy accounts
+    /// start again from 0.
     pub fn set_state(&mut self, s: BicycleState) {
         let (x, non_finite, negative) = s.to_vector();
+        let extra = [s.steer_rad, s.anaerobic_used_j];
+        self.faults.non_finite += extra.iter().filter(|v| !v.is_finite()).count() as u64;
         self.faults.non_finite += non_finite;
         self.faults.out_of_range += u64::from(negative);
         self.x = x;
-        self.refresh();
+        let steer = if s.steer_rad.is_finite() {
+            s.steer_rad
+                .clamp(-self.params.steer_max, self.params.steer_max)
+        } else {
+            0.0
+        };
+        self.steering.set(steer);
+        self.rider.set_used_j(s.anaerobic_used_j);
+        self.ride_on();
+        self.refresh(0.0);
     }
 
-    /// Back to rest at the origin with no input; the fault counters are kept.
+    /// Back to rest at the origin with no input and a fresh rider; the fault
+    /// and fall counters are kept.
     pub fn reset(&mut self) {
         self.x = Vector::zeros();
-        self.controls = Controls::default();
-        self.refresh();
+        self.steering.set(0.0);
+        self.rider.set_used_j(0.0);
+        self.ride_on();
+        self.controls = Controls::new(&self.params, 0.0, 0.0, 0.0);
+        self.refresh(0.0);
+    }
+
+    /// After a fall (or at any time): stand the bicycle up at rest where it
+    /// is, handlebar straight, and ride on. Position, heading, distance, the
+    /// rider's W′ and the counters are kept.
+    pub fn restart(&mut self) {
+        for i in [ix::U, ix::V, ix::R, ix::PHI, ix::PHI_DOT] {
+            self.x[i] = 0.0;
+        }
+        self.steering.set(0.0);
+        self.ride_on();
+        self.refresh(0.0);
     }
 
     /// The motion returned by the last [`Bicycle::step`] (or of the current
@@ -149,31 +253,58 @@ impl Bicycle {
         self.frame
     }
 
-    fn refresh(&mut self) {
-        self.refresh_with(&mut Anchors::default());
+    fn ride_on(&mut self) {
+        self.phase = Phase::Riding;
+        self.falls.clear();
+        self.controls = self.controls.with_input(
+            &self.params,
+            self.steering.angle_rad(),
+            0.0,
+            0.0,
+            self.rider.available_power_w(),
+            Phase::Riding,
+        );
     }
 
-    /// State and motion at the current state from one evaluation.
-    fn refresh_with(&mut self, anchors: &mut Anchors) {
+    fn refresh(&mut self, mean_power_w: f64) {
+        self.refresh_with(&mut Anchors::default(), mean_power_w);
+    }
+
+    /// State, status and motion at the current state from one evaluation.
+    fn refresh_with(&mut self, anchors: &mut Anchors, mean_power_w: f64) {
         let e = eval_any(&self.params, &self.x, &self.controls, anchors);
-        let k = kinematics(&self.params, &self.x, &e, &self.controls);
+        let k = kinematics(&self.params, &self.x, &e);
         let d = Derived {
             pitch_rad: k.pitch_rad,
             pitch_rate_rad_s: k.pitch_rate_rad_s,
             bounce_m: k.bounce_m,
             lateral_velocity_mps: k.lateral_velocity_mps,
             yaw_rate_rad_s: k.yaw_rate_rad_s,
+            steer_rad: self.steering.angle_rad(),
+            anaerobic_used_j: self.rider.used_j(),
         };
         self.state = BicycleState::from_vector(&self.x, d);
+        self.status = RideStatus {
+            phase: self.phase,
+            falls: self.falls.count,
+            steer_rad: self.steering.angle_rad(),
+            drive_force_n: e.drive_n,
+            rider_power_w: mean_power_w,
+            available_power_w: self.rider.available_power_w(),
+            grip_use: e.grip_use,
+            sliding: e.grip_use >= SLIDING_GRIP_USE,
+            lean_at_limit_s: self.falls.at_limit_s,
+            reference_force_mps2: reference_force(&k),
+        };
         self.motion = motion(&self.x, &k, self.frame);
     }
 
-    fn sanitize(&mut self, input: &DriverInput) -> Controls {
+    fn sanitize(&mut self, input: &DriverInput) -> (f64, f64, f64) {
         let (steer_max, torque_max) = (self.params.steer_max, self.params.torque_max);
         let steer = self.clamp_field(input.steer_rad, -steer_max, steer_max);
         let torque = self.clamp_field(input.pedal_torque_nm, 0.0, torque_max);
         let brake = self.clamp_field(input.brake, 0.0, 1.0);
-        self.controls.with_input(&self.params, steer, torque, brake)
+        (steer, torque, brake)
     }
 
     fn clamp_field(&mut self, v: f64, lo: f64, hi: f64) -> f64 {

@@ -3,19 +3,20 @@
 //!
 //! The fast modes are the tyre model's lateral/yaw modes. Linearized about
 //! straight running at horizontal speed u (unsaturated tyres, whose slope
-//! C·sech² only lowers the stiffness), (v̇_d, ṙ_d) = A(u)·(v_d, r_d) + …
+//! C·sech² only lowers the stiffness), with the slip angles referred to
+//! u_s = max(u, u_ref), (v̇, ṙ) = A(u)·(v, r) + …
 //!
 //! ```text
-//! A(u) = ⎡ −(C_f + C_r)/(m·u)            −(C_f·l_f − C_r·l_r)/(m·u) − u ⎤
-//!        ⎣ −(C_f·l_f − C_r·l_r)/(I_z·u)  −(C_f·l_f² + C_r·l_r²)/(I_z·u) ⎦
+//! A(u) = ⎡ −(C_f + C_r)/(m·u_s)            −(C_f·l_f − C_r·l_r)/(m·u_s) − u ⎤
+//!        ⎣ −(C_f·l_f − C_r·l_r)/(I_z·u_s)  −(C_f·l_f² + C_r·l_r²)/(I_z·u_s) ⎦
 //! ```
 //!
-//! and with the blend weight w the lateral block is −(1 − w)/τ·I + w·A(u),
-//! whose eigenvalues are bounded by |λ| ≤ (1 − w)/τ + w·ρ(A(u)), ρ the
-//! spectral radius (closed form for 2×2). The lean mode has the fixed
-//! |λ| = ωn (ζ ≤ 1) or ωn·(ζ + √(ζ² − 1)); the longitudinal mode
-//! −2·½ρCdA·u/m and the road terms are slow. The state is block-triangular
-//! in (u) → (v_d, r_d) → (φ, φ̇), so these blocks give the spectrum.
+//! whose spectral radius ρ(A(u)) has a closed form (2×2); it is largest,
+//! and constant, below u_ref. The lean mode has the fixed |λ| = ωn (ζ ≤ 1)
+//! or ωn·(ζ + √(ζ² − 1)); the longitudinal mode −2·½ρCdA·u/m and the road
+//! terms are slow. About straight running the state is block-triangular in
+//! (u) → (v, r) → (φ, φ̇) (the planar coupling v·r and F_yf·sin δ of the
+//! speed vanishes there), so these blocks give the spectrum.
 //!
 //! Per frame: |λ_max| is the larger of the bound at the frame-start speed
 //! and at the speed extrapolated to the frame end with the start
@@ -25,7 +26,7 @@
 
 use hexacue_common::config::dynamics::DynamicsConfig;
 
-use crate::model::{deriv, ix, Controls, Eval, Params, Vector};
+use crate::model::{deriv, hold_lean, ix, Controls, Eval, Params, Vector};
 use crate::near::Anchors;
 
 /// Most substeps in one frame (a bound for absurd configs; never reached
@@ -74,11 +75,12 @@ impl Stiffness {
         }
     }
 
-    /// Spectral radius of the tyre model's A(u) at horizontal speed u > 0, 1/s.
-    pub fn tyre_radius(&self, u: f64) -> f64 {
-        let inv_u = 1.0 / u;
+    /// Spectral radius of the tyre model's A(u) at horizontal speed `u`
+    /// with the slips referred to `u_slip` > 0, 1/s.
+    pub fn tyre_radius(&self, u_slip: f64, u: f64) -> f64 {
+        let inv_u = 1.0 / u_slip;
         let (a, d) = (self.a_c * inv_u, self.d_c * inv_u);
-        // A = [[−a, b], [c, −d]] with b·c = (e_m/u + u)·(e_i/u).
+        // A = [[−a, b], [c, −d]] with b·c = (e_m/u_s + u)·(e_i/u_s).
         let bc = (self.e_m * inv_u + u) * (self.e_i * inv_u);
         let half = 0.5 * (a + d);
         let det = a * d - bc;
@@ -94,13 +96,7 @@ impl Stiffness {
 /// Bound on |λ| of the fastest mode at horizontal speed `u_h`, 1/s.
 pub fn lambda_max(p: &Params, u_h: f64) -> f64 {
     let s = &p.stiffness;
-    let w = p.blend_weight(u_h);
-    let lateral = if w > 0.0 {
-        (1.0 - w) * p.inv_tau + w * s.tyre_radius(u_h)
-    } else {
-        p.inv_tau
-    };
-    lateral.max(s.lean)
+    s.tyre_radius(u_h.max(p.u_ref), u_h).max(s.lean)
 }
 
 /// Substeps for a frame of `dt` from state `x0`, whose derivative is `dx0`
@@ -118,7 +114,8 @@ pub fn substeps(p: &Params, x0: &Vector, dx0: &Vector, e0: &Eval, dt: f64) -> u3
 }
 
 /// RK4 step of length `h` from `x` whose derivative `k1` is known; the
-/// speed is clamped at zero afterwards (the bicycle never reverses).
+/// speed is clamped at zero afterwards (the bicycle never reverses) and the
+/// lean held within its limit.
 #[inline(always)]
 fn rk4_from<const FLAT: bool>(
     p: &Params,
@@ -135,6 +132,7 @@ fn rk4_from<const FLAT: bool>(
     if next[ix::U] < 0.0 {
         next[ix::U] = 0.0;
     }
+    hold_lean(p, &mut next);
     next
 }
 
@@ -259,14 +257,15 @@ mod tests {
             let (dx, e) = deriv::<true>(&p, &x, &c, &mut Anchors::default());
             substeps(&p, &x, &dx, &e, 0.02)
         };
-        // At rest only the 1/τ relaxation (20 /s) and the lean (4.5 /s): one substep.
-        assert_eq!(n_at(0.0), 1);
-        assert_eq!(n_at(0.9), 1);
+        // Below u_ref = 2 m/s the slips are referred to u_ref: the yaw mode's
+        // |λ| = 514 /s·(1 m/s)/2 m/s = 257 /s, 20 ms · 257/2 → 3 substeps.
+        assert_eq!(n_at(0.0), 3);
+        assert_eq!(n_at(0.9), 3);
+        assert_eq!(n_at(2.5), 3);
+        assert_eq!(n_at(3.0), 2);
         // Cruising: |λ| = 514/u → one substep from 5.2 m/s (20 ms · 514/u ≤ 2).
         assert_eq!(n_at(6.0), 1);
         assert_eq!(n_at(10.0), 1);
-        // In and just above the blend band the yaw mode is stiffest.
-        // Worst ≈ 264 /s at 1.9 m/s: 20 ms · 264/2 → 3 substeps.
         let worst = (0..400).map(|i| n_at(0.01 * f64::from(i))).max();
         assert_eq!(worst, Some(3));
         // Every choice keeps h·|λ| within the stability factor.
@@ -289,9 +288,9 @@ mod tests {
     }
 
     #[test]
-    fn one_fixed_substep_per_frame_is_unstable_in_the_band() {
-        // Held at 1.9 m/s in a gentle turn, |λ| ≈ 264 /s: a single 20 ms RK4
-        // step has h·λ ≈ 5.3, outside the stability region: the yaw rate
+    fn one_fixed_substep_per_frame_is_unstable_at_low_speed() {
+        // Held at 1.9 m/s in a gentle turn, |λ| ≈ 257 /s: a single 20 ms RK4
+        // step has h·λ ≈ 5.1, outside the stability region: the yaw rate
         // oscillates from frame to frame, growing until the tyres saturate
         // (tanh bounds it). The adaptive frames settle on the steady turn.
         let p = params(&DynamicsConfig::default());
@@ -310,12 +309,12 @@ mod tests {
             adaptive = advance(&p, &adaptive, &c, 0.02, &mut Anchors::default()).0;
             adaptive[ix::U] = 1.9;
         }
-        // Steady turn of the blend (w ≈ 0.97): between u·δ/L and u·tan δ/L.
-        let r_ss = 1.9 * 0.01 / p.wb;
-        // The fixed step ends in a limit cycle around r ≈ −0.018 rad/s: the
-        // wrong sign, swinging by ≈ 0.004 rad/s every frame.
+        // Below u_ref the steady turn is the kinematic one, u·tan δ/L.
+        let r_ss = 1.9 * 0.01f64.tan() / p.wb;
+        // The fixed step ends in a limit cycle around r ≈ −0.021 rad/s: the
+        // wrong sign, swinging by ≈ 2·10⁻⁴ rad/s every frame.
         assert!(
-            (fixed[ix::R] - r_ss).abs() > r_ss && swing > 0.1 * r_ss,
+            fixed[ix::R] < 0.0 && swing > 0.005 * r_ss,
             "fixed step: r = {}, swing {swing} rad/s per frame",
             fixed[ix::R]
         );
@@ -327,19 +326,20 @@ mod tests {
     }
 
     #[test]
-    fn accelerating_into_the_band_counts_the_frame_end() {
-        // Mid-band with full pedal the yaw mode stiffens within the frame
-        // (w rises faster than 1/u falls): the extrapolated end speed sets n.
+    fn braking_into_the_stiff_range_counts_the_frame_end() {
+        // Full brake from just above 2.57 m/s, where the yaw mode stiffens
+        // past 2 substeps' worth within the frame: the extrapolated end speed
+        // sets n.
         let cfg = DynamicsConfig::default();
         let p = params(&cfg);
-        let c = Controls::new(&p, 0.7, p.torque_max, 0.0);
+        let c = Controls::new(&p, 0.0, 0.0, 1.0);
         let mut x = Vector::zeros();
-        x[ix::U] = 1.5;
+        x[ix::U] = 2.6;
         let (dx, e) = deriv::<true>(&p, &x, &c, &mut Anchors::default());
         let u_end = x[ix::U] + dx[ix::U] * 0.02;
-        assert!(u_end > 1.6, "{u_end}");
+        assert!(u_end < 2.55, "{u_end}");
         let c_max = cfg.integrator.stability_factor;
-        let n_start = (0.02 * lambda_max(&p, 1.5) / c_max).ceil();
+        let n_start = (0.02 * lambda_max(&p, 2.6) / c_max).ceil();
         let n = substeps(&p, &x, &dx, &e, 0.02);
         assert!(f64::from(n) > n_start, "{n} vs {n_start}");
         assert!(0.02 / f64::from(n) * lambda_max(&p, u_end) <= c_max + 1e-9);

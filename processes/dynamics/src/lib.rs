@@ -38,13 +38,18 @@
 
 mod bicycle;
 mod error;
+mod fall;
 mod integrate;
 mod model;
 mod near;
 mod output;
+mod rider;
 mod state;
 mod terrain;
+mod tyres;
 
-pub use bicycle::{Bicycle, InputFaults, MAX_DT_S};
+pub use bicycle::{Bicycle, InputFaults, MAX_DT_S, SLIDING_GRIP_USE};
 pub use error::DynamicsError;
-pub use state::BicycleState;
+pub use fall::{REST_MPS, REST_RAD_S};
+pub use model::Phase as RidePhase;
+pub use state::{BicycleState, EnergyAccount, RideStatus};

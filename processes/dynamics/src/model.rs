@@ -1,11 +1,15 @@
-//! The equations of motion: longitudinal force balance, single-track
-//! lateral/yaw model blended into the kinematic model at low speed, and the
-//! rider-balanced lean. See `docs/dynamics.md` for the derivation.
+//! The equations of motion: longitudinal force balance with the rider's
+//! power and the rear tyre's grip, the single-track lateral/yaw model with
+//! friction-circle tyres (`tyres.rs`) and the full planar coupling, whose
+//! slip angles are referred to at least `low_speed.slip_reference_mps` so
+//! that the model runs down to standstill, the rider-balanced lean held at
+//! its limit, the slide of a fallen bicycle, and the powers of the energy
+//! balance. See `docs/dynamics.md` for the derivation.
 //!
 //! [`eval`] is generic over `FLAT`: on level ground with no bumps (the
-//! default) every road term is zero, so the terrain lookup, the grade's
-//! square root and the load-dependent tyre limits are compile-time constants.
-//! Its transcendental functions go through the frame's [`Anchors`].
+//! default) every road term is zero, so the terrain lookup and the grade's
+//! square root are compile-time constants. Its transcendental functions go
+//! through the frame's [`Anchors`].
 
 use hexacue_common::config::dynamics::DynamicsConfig;
 use hexacue_common::constants::GRAVITY_MPS2;
@@ -13,13 +17,18 @@ use nalgebra::SVector;
 
 use crate::near::Anchors;
 use crate::terrain::{Contact, Terrain};
+use crate::tyres::{TyreInput, Tyres};
 
 /// 1/g, s²/m.
 const INV_G: f64 = 1.0 / GRAVITY_MPS2;
 
+/// Speed below which the Coulomb slide of a fallen bicycle is smoothed
+/// (|V| → √(V² + ε²)), m/s: it keeps the stop's rate at μ_s·g/ε ≈ 20 /s.
+pub const SLIDE_SMOOTHING_MPS: f64 = 0.25;
+
 /// Number of integrated states.
-pub const N: usize = 9;
-/// The integrated state vector.
+pub const N: usize = 15;
+/// The integrated state vector: the motion, then the energy accounts.
 pub type Vector = SVector<f64, N>;
 
 /// Indices into [`Vector`].
@@ -42,49 +51,92 @@ pub mod ix {
     pub const PHI_DOT: usize = 7;
     /// Horizontal distance travelled s, m.
     pub const S: usize = 8;
+    /// Work of the rider's drive force, J.
+    pub const E_RIDER: usize = 9;
+    /// Energy lost to aerodynamic drag, J.
+    pub const E_DRAG: usize = 10;
+    /// Energy lost to rolling resistance and the brakes, J.
+    pub const E_HOLD: usize = 11;
+    /// Energy lost to lateral tyre slip, J.
+    pub const E_SLIP: usize = 12;
+    /// Energy lost by the fallen bicycle sliding to a stop, J.
+    pub const E_FALL: usize = 13;
+    /// Work of gravity along the road (positive downhill), J.
+    pub const E_GRAVITY: usize = 14;
+}
+
+/// What the bicycle is doing.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Phase {
+    /// Ridden: the driver's inputs act.
+    #[default]
+    Riding,
+    /// Capsized: bicycle and rider slide to a stop on the road, the inputs
+    /// are ignored and the bicycle falls onto its side (the lean goes to
+    /// its limit).
+    Fallen,
+    /// At rest after a fall, lying at the lean limit until the restart.
+    Down,
 }
 
 /// Sanitized driver input in SI units, with the per-frame constants
 /// derived from it (computed once per frame, not per derivative).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Controls {
-    /// Front-wheel steer δ, rad (|δ| ≤ steer limit).
+    /// Handlebar (front-wheel) steer δ, rad (|δ| ≤ steer limit).
     pub steer_rad: f64,
+    /// sin δ.
+    pub sin_steer: f64,
+    /// cos δ.
+    pub cos_steer: f64,
     /// Brake demand 0 … 1.
     pub brake: f64,
-    /// tan δ.
-    pub tan_steer: f64,
-    /// Kinematic yaw rate per unit horizontal speed tan δ / L, 1/m.
-    pub r_kin_per_u: f64,
-    /// Drive force at the contact, rear-wheel torque / wheel radius, N.
+    /// Drive force asked for at the contact, rear-wheel torque / wheel radius, N.
     pub drive_n: f64,
+    /// The rider's power available this frame, W (caps drive·u).
+    pub power_w: f64,
+    /// Riding, fallen or down.
+    pub phase: Phase,
 }
 
 impl Controls {
-    /// From sanitized steer (rad), rear-wheel torque (N·m) and brake (0 … 1).
+    /// From sanitized steer (rad), rear-wheel torque (N·m) and brake (0 … 1),
+    /// riding with the rider's peak power.
     pub fn new(p: &Params, steer_rad: f64, torque_nm: f64, brake: f64) -> Self {
-        let tan_steer = steer_rad.tan();
+        let (sin_steer, cos_steer) = steer_rad.sin_cos();
         Controls {
             steer_rad,
+            sin_steer,
+            cos_steer,
             brake,
-            tan_steer,
-            r_kin_per_u: tan_steer / p.wb,
             drive_n: torque_nm / p.wheel_r,
+            power_w: p.peak_power_w,
+            phase: Phase::Riding,
         }
     }
-}
 
-impl Controls {
-    /// These controls with a new input; tan δ is recomputed only if the steer changed.
-    pub fn with_input(&self, p: &Params, steer_rad: f64, torque_nm: f64, brake: f64) -> Self {
-        if steer_rad.to_bits() == self.steer_rad.to_bits() {
-            Controls {
-                brake,
-                drive_n: torque_nm / p.wheel_r,
-                ..*self
-            }
+    /// These controls with a new input, power and phase; the steer's
+    /// sine and cosine are recomputed only if the steer changed.
+    pub fn with_input(
+        &self,
+        p: &Params,
+        steer_rad: f64,
+        torque_nm: f64,
+        brake: f64,
+        power_w: f64,
+        phase: Phase,
+    ) -> Self {
+        let base = if steer_rad.to_bits() == self.steer_rad.to_bits() {
+            *self
         } else {
-            Controls::new(p, steer_rad, torque_nm, brake)
+            Controls::new(p, steer_rad, 0.0, 0.0)
+        };
+        Controls {
+            brake,
+            drive_n: torque_nm / p.wheel_r,
+            power_w,
+            phase,
+            ..base
         }
     }
 }
@@ -94,39 +146,37 @@ impl Controls {
 pub struct Params {
     pub(crate) m: f64,
     pub(crate) inv_m: f64,
+    pub(crate) iz: f64,
     pub(crate) inv_iz: f64,
     pub(crate) wb: f64,
     pub(crate) lr: f64,
     pub(crate) lf: f64,
     pub(crate) wheel_r: f64,
-    pub(crate) cf: f64,
-    pub(crate) cr: f64,
+    pub(crate) tyres: Tyres,
     pub(crate) mu: f64,
     pub(crate) crr: f64,
     /// Weight m·g, N.
     pub(crate) weight: f64,
+    /// Static load shares of the front (l_r/L) and rear (l_f/L) wheel.
+    pub(crate) share_f: f64,
+    pub(crate) share_r: f64,
     /// Brake force before the friction limit m·a_brake_max, N.
     pub(crate) brake_force_max: f64,
-    /// Friction limits at the static wheel loads on level ground
-    /// μ·m·g·l_r/L (front) and μ·m·g·l_f/L (rear), N; × cos γ on a grade.
-    pub(crate) fmax_f0: f64,
-    pub(crate) fmax_r0: f64,
-    /// C/F_max on level ground, 1/rad.
-    pub(crate) kf0: f64,
-    pub(crate) kr0: f64,
     /// ½ρ·CdA, kg/m.
     pub(crate) aero_k: f64,
     pub(crate) wn2: f64,
     /// 2ζωn, 1/s.
     pub(crate) lean_damp: f64,
     pub(crate) lean_max: f64,
-    pub(crate) v_kin: f64,
-    pub(crate) v_dyn: f64,
-    /// 1/(v_dyn − v_kin), s/m.
-    pub(crate) inv_band: f64,
-    pub(crate) inv_tau: f64,
+    /// Smallest speed the slip angles are referred to, m/s.
+    pub(crate) u_ref: f64,
     pub(crate) steer_max: f64,
     pub(crate) torque_max: f64,
+    pub(crate) peak_power_w: f64,
+    /// Deceleration of the fallen bicycle sliding, μ_s·g, m/s².
+    pub(crate) slide_decel: f64,
+    /// 1/time constant of the fallen bicycle's spin decay, 1/s.
+    pub(crate) inv_spin_tau: f64,
     pub(crate) head: nalgebra::Vector3<f64>,
     pub(crate) terrain: Terrain,
     pub(crate) stiffness: crate::integrate::Stiffness,
@@ -138,66 +188,52 @@ impl Params {
         let lr = cfg.cg_ahead_of_rear_m;
         let wb = cfg.wheelbase_m;
         let lf = wb - lr;
-        let (m, mu) = (cfg.mass_kg, cfg.tyre.friction_coeff);
+        let m = cfg.mass_kg;
         let weight = m * GRAVITY_MPS2;
-        let (cf, cr) = (
-            cfg.tyre.cornering_stiffness_front_n_per_rad,
-            cfg.tyre.cornering_stiffness_rear_n_per_rad,
-        );
-        let fmax_f0 = mu * weight * lr / wb;
-        let fmax_r0 = mu * weight * lf / wb;
         let wn = cfg.lean.natural_freq_rad_s;
+        let slide_decel = cfg.fall.slide_friction_coeff * GRAVITY_MPS2;
         Params {
             m,
             inv_m: 1.0 / m,
+            iz: cfg.yaw_inertia_kg_m2,
             inv_iz: 1.0 / cfg.yaw_inertia_kg_m2,
             wb,
             lr,
             lf,
             wheel_r: cfg.wheel_radius_m,
-            cf,
-            cr,
-            mu,
+            tyres: Tyres {
+                c_f: cfg.tyre.cornering_stiffness_front_n_per_rad,
+                c_r: cfg.tyre.cornering_stiffness_rear_n_per_rad,
+                l_f: lf,
+                l_r: lr,
+            },
+            mu: cfg.tyre.friction_coeff,
             crr: cfg.resistance.rolling_coeff,
             weight,
+            share_f: lr / wb,
+            share_r: lf / wb,
             brake_force_max: m * cfg.limits.brake_decel_max_mps2,
-            fmax_f0,
-            fmax_r0,
-            kf0: cf / fmax_f0,
-            kr0: cr / fmax_r0,
             aero_k: 0.5 * cfg.resistance.air_density_kg_m3 * cfg.resistance.drag_area_m2,
             wn2: wn * wn,
             lean_damp: 2.0 * cfg.lean.damping_ratio * wn,
             lean_max: cfg.lean.max_deg.to_radians(),
-            v_kin: cfg.low_speed.kinematic_below_mps,
-            v_dyn: cfg.low_speed.dynamic_above_mps,
-            inv_band: 1.0 / (cfg.low_speed.dynamic_above_mps - cfg.low_speed.kinematic_below_mps),
-            inv_tau: 1.0 / cfg.low_speed.relax_time_s,
+            u_ref: cfg.low_speed.slip_reference_mps,
             steer_max: cfg.limits.steer_max_deg.to_radians(),
             torque_max: cfg.limits.pedal_torque_max_nm,
+            peak_power_w: cfg.rider.peak_power_w,
+            slide_decel,
+            // The spin of a body sliding on its side decays with the slide:
+            // r·τ stops within the distance (1 rad per τ·r), τ = 0.2 s.
+            inv_spin_tau: 5.0,
             head: nalgebra::Vector3::from(cfg.head_offset_m),
             terrain: Terrain::new(&cfg.terrain),
             stiffness: crate::integrate::Stiffness::new(cfg),
         }
     }
 
-    /// Weight of the dynamic model at horizontal speed `u_h`: 0 below the
-    /// kinematic threshold, 1 above the dynamic one, smoothstep between.
-    pub fn blend_weight(&self, u_h: f64) -> f64 {
-        if u_h <= self.v_kin {
-            0.0
-        } else if u_h >= self.v_dyn {
-            1.0
-        } else {
-            let t = (u_h - self.v_kin) * self.inv_band;
-            t * t * (3.0 - 2.0 * t)
-        }
-    }
-
-    /// d(blend_weight)/du_h, 1/(m/s).
-    pub fn blend_slope(&self, u_h: f64) -> f64 {
-        let t = ((u_h - self.v_kin) * self.inv_band).clamp(0.0, 1.0);
-        6.0 * t * (1.0 - t) * self.inv_band
+    /// Lean limit, rad.
+    pub fn lean_max(&self) -> f64 {
+        self.lean_max
     }
 }
 
@@ -215,22 +251,22 @@ pub struct Eval {
     pub sin_g: f64,
     /// Horizontal speed u·cos γ (u clamped ≥ 0), m/s.
     pub u_h: f64,
-    /// Blend: the lateral motion of the bicycle.
+    /// Lateral velocity v and yaw rate r of the bicycle.
     pub lateral: Lateral,
+    /// Drive force delivered (request, power and grip limited), N.
+    pub drive_n: f64,
+    /// Largest share of its friction circle a tyre uses (0 … 1).
+    pub grip_use: f64,
+    /// Lean target −atan(u·r/g) before the clamp, rad.
+    pub lean_demand_rad: f64,
 }
 
-/// The blended lateral motion: v = w·v_d + (1 − w)·v_kin, r likewise.
+/// The lateral motion of the bicycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lateral {
-    /// Weight of the dynamic model.
-    pub w: f64,
-    /// Kinematic yaw rate u_h·tan δ / L, rad/s.
-    pub r_kin: f64,
-    /// Kinematic lateral velocity l_r·r_kin, m/s.
-    pub v_kin: f64,
-    /// Effective lateral velocity (what the bicycle does), m/s.
+    /// Lateral velocity of the reference point, heading frame, m/s.
     pub v: f64,
-    /// Effective yaw rate ψ̇, rad/s.
+    /// Yaw rate ψ̇, rad/s.
     pub r: f64,
 }
 
@@ -249,69 +285,139 @@ pub fn eval<const FLAT: bool>(p: &Params, x: &Vector, c: &Controls, an: &mut Anc
     let u = x[ix::U].max(0.0);
     let u_h = u * cos_g;
     let (v_d, r_d) = (x[ix::V], x[ix::R]);
-
-    // Longitudinal. Active forces push (pedal, grade); holding forces (brake,
-    // rolling) only oppose motion and at rest hold up to their maximum.
+    let mut dx = Vector::zeros();
     let normal = p.weight * cos_g;
-    let f_active = c.drive_n - p.weight * sin_g;
-    let f_hold = c.brake * p.brake_force_max.min(p.mu * normal) + p.crr * normal;
-    let du = if x[ix::U] > 0.0 {
-        (f_active - f_hold - p.aero_k * u * u) * p.inv_m
+
+    let (lateral, drive, grip_use) = if c.phase == Phase::Riding {
+        riding(p, x, c, an, &mut dx, normal, sin_g, u_h)
     } else {
-        (f_active - f_hold).max(0.0) * p.inv_m
+        // Fallen or down: a Coulomb slide of the whole body along its
+        // velocity over the ground (smoothed near rest), the spin decaying
+        // with it; the planar equations in the heading frame as when riding.
+        let a = p.slide_decel * cos_g;
+        let speed = (u * u + v_d * v_d + SLIDE_SMOOTHING_MPS * SLIDE_SMOOTHING_MPS).sqrt();
+        let k = a / speed;
+        let mut du = v_d * r_d - k * u;
+        if x[ix::U] <= 0.0 && du < 0.0 {
+            du = 0.0;
+        }
+        dx[ix::U] = du;
+        dx[ix::V] = -u_h * r_d - k * v_d;
+        dx[ix::R] = -p.inv_spin_tau * r_d;
+        dx[ix::E_FALL] = p.m * k * (u * u + v_d * v_d) + p.iz * p.inv_spin_tau * r_d * r_d;
+        (Lateral { v: v_d, r: r_d }, 0.0, 0.0)
     };
 
-    // Lateral / yaw. The bicycle moves with the blend of the kinematic model
-    // and the dynamic (tyre) model's states; those states evolve with the tyre
-    // model where it is defined (u_h ≥ kinematic_below_mps) and relax to the
-    // kinematic values below, so they are ready when the blend hands over.
-    let w = p.blend_weight(u_h);
-    let r_kin = u_h * c.r_kin_per_u;
-    let v_kin = p.lr * r_kin;
-    let relax = (1.0 - w) * p.inv_tau;
-    let mut dv = relax * (v_kin - v_d);
-    let mut dr = relax * (r_kin - r_d);
-    if w > 0.0 {
-        // Here u_h ≥ kinematic_below_mps > 0: no division by zero.
-        let inv_u = 1.0 / u_h;
-        let alpha_f = c.steer_rad - (v_d + p.lf * r_d) * inv_u;
-        let alpha_r = (p.lr * r_d - v_d) * inv_u;
-        // Lateral tyre force with a smooth friction limit F_max·tanh(C·α/F_max).
-        let (fmax_f, fmax_r, kf, kr) = if FLAT {
-            (p.fmax_f0, p.fmax_r0, p.kf0, p.kr0)
-        } else {
-            let (ff, fr) = (p.fmax_f0 * cos_g, p.fmax_r0 * cos_g);
-            (ff, fr, p.cf / ff, p.cr / fr)
-        };
-        let fyf = fmax_f * an.tanh_front(kf * alpha_f);
-        let fyr = fmax_r * an.tanh_rear(kr * alpha_r);
-        dv += w * ((fyf + fyr) * p.inv_m - u_h * r_d);
-        dr += w * (p.lf * fyf - p.lr * fyr) * p.inv_iz;
-    }
-    let v = w * v_d + (1.0 - w) * v_kin;
-    let r = w * r_d + (1.0 - w) * r_kin;
-
     // Rider-balanced lean toward the steady lean (left turn → left lean →
-    // negative ISO roll).
-    let lean_ss = (-an.atan_lean(u_h * r * INV_G)).clamp(-p.lean_max, p.lean_max);
+    // negative ISO roll), held at its limit; fallen: onto the side it leans.
+    let demand = -an.atan_lean(u_h * lateral.r * INV_G);
     let (phi, phi_dot) = (x[ix::PHI], x[ix::PHI_DOT]);
-    let dphi_dot = p.wn2 * (lean_ss - phi) - p.lean_damp * phi_dot;
-
-    let dx = Vector::from([0.0, 0.0, r, du, dv, dr, phi_dot, dphi_dot, u_h]);
+    let target = if c.phase == Phase::Riding {
+        demand.clamp(-p.lean_max, p.lean_max)
+    } else if phi < 0.0 {
+        -p.lean_max
+    } else {
+        p.lean_max
+    };
+    let mut d_phi = phi_dot;
+    let mut dd_phi = p.wn2 * (target - phi) - p.lean_damp * phi_dot;
+    if phi.abs() >= p.lean_max {
+        let out = phi.signum();
+        if out * d_phi > 0.0 {
+            d_phi = 0.0;
+        }
+        if out * dd_phi > 0.0 {
+            dd_phi = 0.0;
+        }
+    }
+    dx[ix::PSI] = lateral.r;
+    dx[ix::PHI] = d_phi;
+    dx[ix::PHI_DOT] = dd_phi;
+    dx[ix::S] = u_h;
     Eval {
         dx,
         contact,
         cos_g,
         sin_g,
         u_h,
-        lateral: Lateral {
-            w,
-            r_kin,
-            v_kin,
-            v,
-            r,
-        },
+        lateral,
+        drive_n: drive,
+        grip_use,
+        lean_demand_rad: demand,
     }
+}
+
+/// The ridden bicycle: fills the speed, lateral, yaw and energy rates of
+/// `dx`; returns the lateral motion, the drive force delivered and the grip
+/// used.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn riding(
+    p: &Params,
+    x: &Vector,
+    c: &Controls,
+    an: &mut Anchors,
+    dx: &mut Vector,
+    normal: f64,
+    sin_g: f64,
+    u_h: f64,
+) -> (Lateral, f64, f64) {
+    let u = x[ix::U].max(0.0);
+    let (v_d, r_d) = (x[ix::V], x[ix::R]);
+
+    // Longitudinal. Holding forces (brake, rolling) only oppose motion and
+    // at rest hold up to their maximum. The brake is shared by the static
+    // loads; the drive is what the pedal asks, at most the rider's power
+    // over the speed and the rear tyre's grip (plus its brake share).
+    let (grip_f, grip_r) = (p.mu * normal * p.share_f, p.mu * normal * p.share_r);
+    let brake = c.brake * p.brake_force_max.min(p.mu * normal);
+    let (brake_f, brake_r) = (brake * p.share_f, brake * p.share_r);
+    let f_hold = brake + p.crr * normal;
+    let mut drive = c.drive_n;
+    if drive * u > c.power_w {
+        drive = c.power_w / u;
+    }
+    drive = drive.min(grip_r + brake_r);
+    let f_active = drive - p.weight * sin_g;
+    let drag = p.aero_k * u * u;
+    let du = if x[ix::U] > 0.0 {
+        (f_active - f_hold - drag) * p.inv_m
+    } else {
+        (f_active - f_hold).max(0.0) * p.inv_m
+    };
+
+    // Lateral / yaw: the single-track model with friction-circle tyres and
+    // the full planar equations m(u̇ − v·r) = ΣF_x, m(v̇ + u·r) = ΣF_y,
+    // I_z·ṙ = M_z. The slip angles are referred to max(u_h, u_ref), so
+    // nothing divides by the speed at standstill.
+    let t = TyreInput {
+        u_h,
+        u_slip: u_h.max(p.u_ref),
+        v: v_d,
+        r: r_d,
+        grip_f,
+        grip_r,
+        brake_f,
+        fx_r: drive - brake_r,
+    };
+    let tyres = p.tyres.forces(&t, c.sin_steer, c.cos_steer, an);
+    let fy_f_y = tyres.fy_f * c.cos_steer;
+    let mut du = du + v_d * r_d - tyres.fy_f * c.sin_steer * p.inv_m;
+    if x[ix::U] <= 0.0 && du < 0.0 {
+        // No reversing, also when the planar coupling pulls back at rest.
+        du = 0.0;
+    }
+    dx[ix::U] = du;
+    dx[ix::V] = (fy_f_y + tyres.fy_r) * p.inv_m - u_h * r_d;
+    dx[ix::R] = (p.lf * fy_f_y - p.lr * tyres.fy_r) * p.inv_iz;
+    dx[ix::E_RIDER] = drive * u;
+    if x[ix::U] > 0.0 {
+        dx[ix::E_DRAG] = drag * u;
+        dx[ix::E_HOLD] = f_hold * u;
+    }
+    dx[ix::E_SLIP] = tyres.slip_power_w;
+    dx[ix::E_GRAVITY] = -p.weight * sin_g * u;
+    (Lateral { v: v_d, r: r_d }, drive, tyres.grip_use2.sqrt())
 }
 
 /// The full dX/dt including the position rates ẋ = u_h·cos ψ − v·sin ψ,
@@ -341,6 +447,19 @@ pub fn eval_any(p: &Params, x: &Vector, c: &Controls, an: &mut Anchors) -> Eval 
     }
 }
 
+/// Keep the lean within its limit after a step: clamp it and stop an
+/// outward lean rate (the bicycle cannot lean further).
+#[inline(always)]
+pub fn hold_lean(p: &Params, x: &mut Vector) {
+    let phi = x[ix::PHI];
+    if phi.abs() >= p.lean_max {
+        x[ix::PHI] = phi.clamp(-p.lean_max, p.lean_max);
+        if phi.signum() * x[ix::PHI_DOT] > 0.0 {
+            x[ix::PHI_DOT] = 0.0;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -352,26 +471,6 @@ mod tests {
 
     fn controls(p: &Params, steer: f64, torque: f64, brake: f64) -> Controls {
         Controls::new(p, steer, torque, brake)
-    }
-
-    #[test]
-    fn blend_weight_is_smooth_and_bounded() {
-        let p = params();
-        assert_eq!(p.blend_weight(0.0), 0.0);
-        assert_eq!(p.blend_weight(p.v_kin), 0.0);
-        assert_eq!(p.blend_weight(p.v_dyn), 1.0);
-        assert_eq!(p.blend_weight(30.0), 1.0);
-        assert!((p.blend_weight(0.5 * (p.v_kin + p.v_dyn)) - 0.5).abs() < 1e-12);
-        let mut last = 0.0;
-        for i in 0..=300 {
-            let u = i as f64 * 0.01;
-            let w = p.blend_weight(u);
-            assert!(w >= last && w - last < 0.02, "monotone, no jump at {i}");
-            last = w;
-            let e = 1e-6;
-            let fd = (p.blend_weight(u + e) - p.blend_weight(u - e)) / (2.0 * e);
-            assert!((fd - p.blend_slope(u)).abs() < 1e-4, "slope at {u}");
-        }
     }
 
     #[test]

@@ -13,7 +13,7 @@ use hexacue_common::constants::GRAVITY_MPS2;
 use hexacue_common::wire::VehicleMotion;
 use nalgebra::Vector3;
 
-use crate::model::{ix, Controls, Eval, Params, Vector};
+use crate::model::{ix, Eval, Params, Vector};
 
 /// Everything about the bicycle's motion at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,7 +55,7 @@ fn pitch_terms(e: &Eval, s_dot: f64, s_ddot: f64) -> (f64, f64, f64) {
 }
 
 /// Compute the head motion at state `x`, whose derivative is `e`, under `c`.
-pub fn kinematics(p: &Params, x: &Vector, e: &Eval, c: &Controls) -> Kinematics {
+pub fn kinematics(p: &Params, x: &Vector, e: &Eval) -> Kinematics {
     let dx = &e.dx;
     let (phi, phi_dot, phi_ddot) = (x[ix::PHI], x[ix::PHI_DOT], dx[ix::PHI_DOT]);
 
@@ -67,18 +67,10 @@ pub fn kinematics(p: &Params, x: &Vector, e: &Eval, c: &Controls) -> Kinematics 
     let s_ddot = dx[ix::U] * e.cos_g - u * slope * slope_dot * e.cos_g.powi(3);
     let (theta, theta_dot, theta_ddot) = pitch_terms(e, s_dot, s_ddot);
 
-    // Blended lateral motion and its rate: d/dt of w·x_d + (1 − w)·x_kin with
-    // ẇ = w'(u_h)·s̈ and ẋ_kin from s̈ (the steer is constant in a frame).
-    let l = &e.lateral;
-    let w_dot = p.blend_slope(e.u_h) * s_ddot;
-    let r_kin_dot = s_ddot * c.r_kin_per_u;
-    let blend_rate = |x_d: f64, x_d_dot: f64, x_kin: f64, x_kin_dot: f64| {
-        w_dot * (x_d - x_kin) + l.w * x_d_dot + (1.0 - l.w) * x_kin_dot
-    };
-    let psi_dot = l.r;
-    let psi_ddot = blend_rate(x[ix::R], dx[ix::R], l.r_kin, r_kin_dot);
-    let v = l.v;
-    let v_dot = blend_rate(x[ix::V], dx[ix::V], l.v_kin, p.lr * r_kin_dot);
+    let psi_dot = x[ix::R];
+    let psi_ddot = dx[ix::R];
+    let v = x[ix::V];
+    let v_dot = dx[ix::V];
 
     // Reference-point acceleration in the heading frame, plus gravity's reaction.
     let z_ddot = e.contact.ddz * s_dot * s_dot + e.contact.dz * s_ddot;
@@ -137,6 +129,13 @@ fn rot_x_t((s, c): (f64, f64), v: &Vector3<f64>) -> Vector3<f64> {
 /// Ry(θ)ᵀ·v.
 fn rot_y_t((s, c): (f64, f64), v: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(c * v.x - s * v.z, v.y, s * v.x + c * v.z)
+}
+
+/// Specific force at the reference point (no head terms), road frame
+/// Rz(ψ)·Ry(θ): the tyres' and the air's force over the mass, m/s².
+pub fn reference_force(k: &Kinematics) -> [f64; 3] {
+    let f = rot_y_t(k.pitch_sin_cos, &k.f_heading);
+    [f.x, f.y, f.z]
 }
 
 /// Assemble the wire message.

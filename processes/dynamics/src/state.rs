@@ -1,7 +1,7 @@
 //! The bicycle's state as users see it, and its mapping to the integrated
-//! vector.
+//! vector; the ride status and the energy accounts.
 
-use crate::model::{ix, Vector};
+use crate::model::{ix, Phase, Vector};
 
 /// State of the bicycle. Integrated fields are x, y, heading, speed, lean,
 /// lean rate, distance and the tyre model's lateral velocity and yaw rate;
@@ -37,6 +37,11 @@ pub struct BicycleState {
     pub bounce_m: f64,
     /// Horizontal distance travelled s (the road-profile coordinate), m.
     pub distance_m: f64,
+    /// Handlebar (front-wheel) angle in use, after the rider's lag and rate
+    /// limit (positive left), rad.
+    pub steer_rad: f64,
+    /// The rider's anaerobic work capacity W′ spent, J (0 = fresh).
+    pub anaerobic_used_j: f64,
 }
 
 impl BicycleState {
@@ -85,6 +90,8 @@ impl BicycleState {
             pitch_rate_rad_s: d.pitch_rate_rad_s,
             bounce_m: d.bounce_m,
             distance_m: x[ix::S],
+            steer_rad: d.steer_rad,
+            anaerobic_used_j: d.anaerobic_used_j,
         }
     }
 }
@@ -97,6 +104,81 @@ pub(crate) struct Derived {
     pub(crate) bounce_m: f64,
     pub(crate) lateral_velocity_mps: f64,
     pub(crate) yaw_rate_rad_s: f64,
+    pub(crate) steer_rad: f64,
+    pub(crate) anaerobic_used_j: f64,
+}
+
+/// What the rider is doing at the end of the last frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RideStatus {
+    /// Riding, fallen (sliding to a stop after a capsize) or down (at rest
+    /// after a fall, until the rider rides on).
+    pub phase: Phase,
+    /// Capsizes since construction (kept by `reset`).
+    pub falls: u64,
+    /// Handlebar angle in use, rad.
+    pub steer_rad: f64,
+    /// Drive force delivered at the rear contact, N (the request, capped by
+    /// the power available over the speed and by the rear tyre's grip).
+    pub drive_force_n: f64,
+    /// Mean drive power over the last frame, W.
+    pub rider_power_w: f64,
+    /// Power the rider can give now, W (peak … sustained, by W′ spent).
+    pub available_power_w: f64,
+    /// Largest share of its friction circle a tyre uses, 0 … 1.
+    pub grip_use: f64,
+    /// A tyre is at its friction limit ([`crate::SLIDING_GRIP_USE`] or more).
+    pub sliding: bool,
+    /// Time the lean has been held at its limit, s (a capsize at
+    /// `fall.capsize_time_s`).
+    pub lean_at_limit_s: f64,
+    /// Specific force at the reference point below the centre of mass,
+    /// road frame, m/s²: what the tyres and the air push with, over the
+    /// mass (the head's [`hexacue_common::wire::VehicleMotion`] adds the
+    /// rigid-body terms of lean and yaw).
+    pub reference_force_mps2: [f64; 3],
+}
+
+/// Energy accounts, J, integrated with the motion (RK4, same stages).
+/// With the kinetic energy K = ½m(u² + v²) + ½I_z·r²:
+/// ΔK = rider + gravity − drag − rolling_brake − tyre_slip − fall, up to
+/// the low-speed blend's residual (docs/dynamics.md).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EnergyAccount {
+    /// Work of the drive force, J.
+    pub rider_j: f64,
+    /// Work of gravity along the road (positive downhill), J.
+    pub gravity_j: f64,
+    /// Lost to aerodynamic drag, J.
+    pub drag_j: f64,
+    /// Lost to rolling resistance and the brakes, J.
+    pub rolling_brake_j: f64,
+    /// Lost to lateral tyre slip, J.
+    pub tyre_slip_j: f64,
+    /// Lost by the fallen bicycle sliding to a stop, J.
+    pub fall_j: f64,
+}
+
+impl EnergyAccount {
+    pub(crate) fn from_vector(x: &Vector) -> Self {
+        EnergyAccount {
+            rider_j: x[ix::E_RIDER],
+            gravity_j: x[ix::E_GRAVITY],
+            drag_j: x[ix::E_DRAG],
+            rolling_brake_j: x[ix::E_HOLD],
+            tyre_slip_j: x[ix::E_SLIP],
+            fall_j: x[ix::E_FALL],
+        }
+    }
+
+    /// Energy in minus energy lost, J: the kinetic energy change it predicts.
+    pub fn net_j(&self) -> f64 {
+        self.rider_j + self.gravity_j
+            - self.drag_j
+            - self.rolling_brake_j
+            - self.tyre_slip_j
+            - self.fall_j
+    }
 }
 
 #[cfg(test)]
@@ -122,6 +204,11 @@ mod tests {
             lateral_velocity_mps: x[ix::V],
             yaw_rate_rad_s: x[ix::R],
             ..Derived::default()
+        };
+        let s = BicycleState {
+            steer_rad: 0.0,
+            anaerobic_used_j: 0.0,
+            ..s
         };
         assert_eq!(BicycleState::from_vector(&x, d), s);
 

@@ -51,8 +51,10 @@ fn figure6() -> Vec<DriverInput> {
 }
 
 /// Pull away from rest at full lock (45°) with a hard push, hold the lock
-/// through the blend band to ≈ 4 m/s, then brake hard back through it to a
-/// stop, still at full lock.
+/// through the stiff low-speed range to ≈ 3.4 m/s, then brake hard, still
+/// at full lock. The turn asks for more than the tyres give: they slide,
+/// the sideslip passes 30° and the bicycle capsizes at 1.36 s, then slides
+/// to a stop (the fallen branch).
 fn pull_away_at_full_lock() -> Vec<DriverInput> {
     let keys = [
         (0.0, 0.0, 0.0, 0.0),
@@ -137,12 +139,12 @@ fn adaptive_substeps_follow_a_fine_reference() {
         (
             "figure6",
             figure6(),
-            [2e-3, 1e-4, 1e-9, 3e-3, 2e-5, 0.03, 3e-3],
+            [2e-3, 1e-4, 2e-5, 3e-3, 2e-5, 0.03, 3e-3],
         ),
         (
             "pull away at full lock",
             pull_away_at_full_lock(),
-            [1e-4, 1e-4, 1e-9, 3e-4, 3e-5, 3e-3, 3e-4],
+            [1e-4, 1e-4, 5e-5, 1e-3, 3e-5, 0.03, 1e-3],
         ),
     ];
     for (name, inputs, bound) in rides {
@@ -163,21 +165,27 @@ fn adaptive_substeps_follow_a_fine_reference() {
             "angular velocity rad/s",
         ];
         for ((g, b), w) in got.iter().zip(bound).zip(what) {
+            eprintln!("{name}: {w} deviates by {g:.2e} (bound {b:.0e})");
+        }
+        for ((g, b), w) in got.iter().zip(bound).zip(what) {
             assert!(*g < b, "{name}: {w} deviates by {g} (bound {b})");
         }
         assert!(d.most_substeps <= 3, "{name}: {} substeps", d.most_substeps);
     }
-    // Cruising, figure6 takes one substep per frame most of the time.
+    // Cruising, figure6 takes one substep per frame most of the time; below
+    // 2.57 m/s (pulling away, braking to a stop) three.
     let d = compare(&DynamicsConfig::default(), &reference, &figure6());
-    assert!(d.mean_substeps < 1.25, "mean {} substeps", d.mean_substeps);
+    assert!(d.mean_substeps < 1.8, "mean {} substeps", d.mean_substeps);
 }
 
 #[test]
 fn a_tighter_stability_factor_converges_to_the_reference() {
     // Same ride, factor 2 → 0.5 → 0.125: the deviation falls (RK4 accuracy
     // of the tyre modes), so the test above measures integration error.
+    // The first 1.2 s: the capsize's switch to the fallen branch is not
+    // smooth, so RK4's order shows before it.
     let reference = with_cap(FRAME_PERIOD_S / 256.0);
-    let inputs = pull_away_at_full_lock();
+    let inputs: Vec<DriverInput> = pull_away_at_full_lock().into_iter().take(60).collect();
     let yaw: Vec<f64> = [2.0, 0.5, 0.125]
         .iter()
         .map(|&c| {
@@ -238,7 +246,7 @@ fn same_state_and_input_give_bit_identical_results() {
     let mut a = Bicycle::new(&cfg).expect("valid config");
     let mut checked = 0;
     for (k, i) in inputs.iter().enumerate() {
-        if a.state().speed_mps > cfg.low_speed.dynamic_above_mps + 0.1 && k % 97 == 0 {
+        if a.state().speed_mps > 0.1 && k % 97 == 0 {
             let mut c = Bicycle::new(&cfg).expect("valid config");
             c.set_state(*a.state());
             let (mc, ma) = (c.step(i, FRAME_PERIOD_S), a.step(i, FRAME_PERIOD_S));
@@ -269,7 +277,8 @@ fn at_rest_no_substep_is_needed_and_nothing_changes() {
             bits(&m0, &s0)
         );
     }
-    // Pushing off: the derivative is no longer zero, so RK4 runs.
+    // Pushing off: the derivative is no longer zero, so RK4 runs, in 3
+    // substeps below 2.57 m/s (the slips referred to 2 m/s).
     b.step(
         &DriverInput {
             pedal_torque_nm: 30.0,
@@ -278,6 +287,6 @@ fn at_rest_no_substep_is_needed_and_nothing_changes() {
         },
         FRAME_PERIOD_S,
     );
-    assert_eq!(b.substeps(), 1);
+    assert_eq!(b.substeps(), 3);
     assert!(b.state().speed_mps > 0.0);
 }

@@ -125,14 +125,17 @@ fn circumradius(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     d(a, b) * d(b, c) * d(c, a) / (2.0 * cross.abs())
 }
 
+/// Ride a steady turn at `speed`: the straight-line cruise torque plus a
+/// stiff speed hold for the turn's own loss (tyre slip: cornering drag).
 fn steady_turn(steer: f64, speed: f64) -> (BicycleState, f64, VehicleMotion) {
     let cfg = DynamicsConfig::default();
     let mut b = bike(&cfg);
     moving(&mut b, speed);
-    let drive = input(steer, cruise_torque(&cfg, speed), 0.0);
     let mut path = Vec::new();
     let mut m = b.motion();
     for i in 0..1000 {
+        let hold = 200.0 * (speed - b.state().speed_mps);
+        let drive = input(steer, cruise_torque(&cfg, speed) + hold, 0.0);
         m = b.step(&drive, FRAME_PERIOD_S);
         if i >= 700 && i % 50 == 0 {
             path.push(b.state().position_m);
@@ -261,53 +264,50 @@ fn standstill_with_steering_is_finite_and_still() {
 }
 
 #[test]
-fn low_speed_follows_the_kinematic_model_and_blends_smoothly() {
+fn low_speed_follows_the_kinematic_model_and_stays_smooth() {
     let cfg = DynamicsConfig::default();
-    // A large steer so that tan δ (kinematic) and δ (linear tyres, neutral
-    // steer) differ by 9 %: a hard switch between the models would show.
+    // A large steer, so that tan δ (the kinematic turn) and δ differ by 9 %.
     let steer: f64 = 0.5;
     let hold_speed = |u: f64| {
         let mut b = bike(&cfg);
         moving(&mut b, u);
         for _ in 0..200 {
-            b.step(&input(steer, cruise_torque(&cfg, u), 0.0), FRAME_PERIOD_S);
+            let hold = 200.0 * (u - b.state().speed_mps);
+            b.step(
+                &input(steer, cruise_torque(&cfg, u) + hold, 0.0),
+                FRAME_PERIOD_S,
+            );
         }
         *b.state()
     };
-    // Kinematic below 1 m/s: r = u·tan δ / L, no tyre slip.
-    let s = hold_speed(0.6);
+    // At walking pace the slips (referred to 2 m/s) are tiny: the turn is
+    // the kinematic one, r = u·tan δ / L, the rear wheel does not slip.
+    let s = hold_speed(0.5);
     let r_kin = s.speed_mps * steer.tan() / cfg.wheelbase_m;
-    assert!((s.yaw_rate_rad_s - r_kin).abs() < 1e-6 * r_kin.abs().max(1.0));
-    // Across the band the steady yaw rate per unit speed changes smoothly
-    // from tan δ / L (kinematic) to δ / L (dynamic).
+    assert!(
+        (s.yaw_rate_rad_s - r_kin).abs() < 5e-3 * r_kin,
+        "{} vs {r_kin}",
+        s.yaw_rate_rad_s
+    );
+    // With speed the tyres need slip for the growing lateral force: the
+    // steady yaw rate per unit speed falls, smoothly (no model switch).
     let mut last = f64::NAN;
-    let mut ratios = Vec::new();
-    for i in 0..=30 {
-        let u = 0.5 + 0.1 * f64::from(i);
+    for i in 0..=40 {
+        let u = 0.1 + 0.06 * f64::from(i);
         let s = hold_speed(u);
         let ratio = s.yaw_rate_rad_s / s.speed_mps * cfg.wheelbase_m;
         assert!(
-            ratio > steer - 0.01 && ratio < steer.tan() + 1e-9,
+            ratio > 0.8 * steer && ratio <= steer.tan() + 1e-9,
             "u {u}: {ratio}"
         );
         if last.is_finite() {
             assert!(
-                (ratio - last).abs() < 0.01,
+                ratio <= last + 1e-9 && last - ratio < 0.01,
                 "smooth at u {u}: {last} → {ratio}"
             );
         }
         last = ratio;
-        ratios.push(ratio);
     }
-    assert!(
-        (ratios[0] - steer.tan()).abs() < 1e-6,
-        "kinematic at 0.5 m/s"
-    );
-    assert!(
-        (ratios[30] - steer).abs() < 0.005,
-        "dynamic at 3.5 m/s: {}",
-        ratios[30]
-    );
 }
 
 #[test]

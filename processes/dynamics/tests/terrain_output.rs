@@ -181,7 +181,14 @@ fn finite_difference_check(
     dt: f64,
     steps: usize,
 ) -> (f64, f64, f64, BicycleState) {
-    let mut b = bike_at(cfg, speed);
+    // The handlebar already at the steer: a rate-limited steer changes
+    // between samples, and a finite difference cannot resolve that.
+    let mut b = Bicycle::new(cfg).expect("valid config");
+    b.set_state(BicycleState {
+        speed_mps: speed,
+        steer_rad: drive.steer_rad,
+        ..BicycleState::default()
+    });
     let mut hist: Vec<VehicleMotion> = Vec::new();
     let (mut worst_a, mut worst_w, mut max_pitch) = (0.0f64, 0.0f64, 0.0f64);
     for _ in 0..steps {
@@ -245,16 +252,18 @@ fn output_matches_finite_differences_of_the_pose() {
 }
 
 #[test]
-fn output_matches_finite_differences_through_the_low_speed_blend() {
-    // Accelerating from 0.5 m/s through the 1–2 m/s blend with the bars
-    // turned: the blended yaw rate's derivative (including ẇ) is consistent.
+fn output_matches_finite_differences_from_walking_pace() {
+    // Accelerating from 0.5 m/s past 2 m/s (where the slips stop being
+    // referred to 2 m/s) with the bars turned: consistent throughout.
     let cfg = DynamicsConfig::default();
     let drive = DriverInput {
         steer_rad: 0.3,
         pedal_torque_nm: 20.0,
         brake: 0.0,
     };
-    let (da, dw, _, s) = finite_difference_check(&cfg, 0.5, &drive, 0.0005, 6000);
+    // Sampled every 0.25 ms: the residual is the differences' O(dt²) error
+    // (2.8e-4 m/s²; 1.06e-3 at 0.5 ms).
+    let (da, dw, _, s) = finite_difference_check(&cfg, 0.5, &drive, 0.00025, 12000);
     assert!(s.speed_mps > 2.2, "went through the band: {}", s.speed_mps);
     assert!(da < 1e-3, "|a_fd − a_out| up to {da} m/s²");
     assert!(dw < 1e-4, "|ω_fd − ω_out| up to {dw} rad/s");
