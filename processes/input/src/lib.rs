@@ -4,7 +4,8 @@
 //! (steering, pedal torque, brake — what a joystick gives, fed to the bicycle
 //! dynamics) or vehicle motion (specific force and angular rate, which bypass
 //! the dynamics; used for the filter tests of the paper's Fig. 11–15).
-//! Scenarios are built in (`builtin:figure6`, `builtin:sine`, `builtin:step`)
+//! Scenarios are built in (`builtin:figure6`, `builtin:sine`, `builtin:step`,
+//! `builtin:random:SEED` — a seeded random joystick ride, `[sim.random]`)
 //! or read from a CSV file. [`Scenario::sample`] is allocation-free, so the
 //! real-time input reader calls it every frame.
 //!
@@ -17,6 +18,7 @@
 
 mod builtin;
 mod csv;
+mod random;
 mod scenario;
 
 pub use scenario::{Scenario, ScenarioError, ScenarioFrame, ScenarioKind, BUILTIN_NAMES};

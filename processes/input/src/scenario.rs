@@ -7,7 +7,7 @@ use hexacue_common::config::Config;
 use hexacue_common::constants::GRAVITY_MPS2;
 use hexacue_common::wire::{DriverInput, VehicleMotion};
 
-use crate::builtin;
+use crate::{builtin, random};
 
 /// Names accepted after `builtin:`.
 pub const BUILTIN_NAMES: [&str; 3] = ["figure6", "sine", "step"];
@@ -35,7 +35,7 @@ pub enum ScenarioKind {
 pub enum ScenarioError {
     /// `builtin:NAME` with an unknown name.
     #[error(
-        "unknown built-in scenario `{0}`: allowed are builtin:figure6, builtin:sine, builtin:step"
+        "unknown built-in scenario `{0}`: allowed are builtin:figure6, builtin:sine, builtin:step, builtin:random:SEED (SEED a whole number from 0 to 18446744073709551615)"
     )]
     UnknownBuiltin(String),
     /// The file could not be read.
@@ -112,9 +112,21 @@ impl Scenario {
         }
     }
 
-    /// A built-in scenario; `sine` and `step` take their parameters from `[sim]`.
+    /// A built-in scenario; `sine`, `step` and `random:SEED` take their
+    /// parameters from `[sim]`.
     pub fn builtin(name: &str, cfg: &Config) -> Result<Scenario, ScenarioError> {
         let bad = |m: String| ScenarioError::Config(name.to_string(), m);
+        if let Some(seed) = name.strip_prefix("random:") {
+            let seed: u64 = seed
+                .parse()
+                .map_err(|_| ScenarioError::UnknownBuiltin(name.to_string()))?;
+            let r = &cfg.sim.random;
+            return Ok(Scenario {
+                name: format!("builtin:random:{seed}"),
+                duration_s: r.duration_s,
+                source: Source::Driver(random::ride(seed, r)),
+            });
+        }
         match name {
             "figure6" => Ok(Scenario {
                 name: "builtin:figure6".into(),
@@ -327,6 +339,36 @@ mod tests {
             Scenario::parse("builtin:nope", &cfg()),
             Err(ScenarioError::UnknownBuiltin(_))
         ));
+    }
+
+    #[test]
+    fn random_rides_are_seeded_and_configurable() {
+        let a = Scenario::parse("builtin:random:42", &cfg()).expect("random");
+        assert_eq!(a.name(), "builtin:random:42");
+        assert_eq!(a.kind(), ScenarioKind::Driver);
+        assert_eq!(a.duration_s(), cfg().sim.random.duration_s);
+        let b = Scenario::parse("builtin:random:42", &cfg()).expect("random");
+        let c = Scenario::parse("builtin:random:43", &cfg()).expect("random");
+        assert_eq!(a, b, "a seed is one ride");
+        assert_ne!(a, c);
+        let mut wide = cfg();
+        wide.sim.random.steer_amplitude_rad = 0.78;
+        wide.sim.random.duration_s = 10.0;
+        let w = Scenario::parse("builtin:random:42", &wide).expect("random");
+        assert_eq!(w.duration_s(), 10.0);
+        let mut most: f64 = 0.0;
+        let mut t = 0.0;
+        while t < 10.0 {
+            if let ScenarioFrame::Driver(d) = w.sample(t) {
+                most = most.max(d.steer_rad.abs());
+            }
+            t += 0.02;
+        }
+        assert!(most > 0.3 && most <= 0.78, "{most}");
+        for bad in ["builtin:random", "builtin:random:", "builtin:random:x", "builtin:random:-1"] {
+            let e = Scenario::parse(bad, &cfg()).expect_err(bad).to_string();
+            assert!(e.contains("builtin:random:SEED"), "{e}");
+        }
     }
 
     #[test]
