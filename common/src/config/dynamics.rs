@@ -101,7 +101,9 @@ pub struct LimitsConfig {
     pub brake_decel_max_mps2: f64,
 }
 
-/// `[dynamics.lean]`: φ̈ = ωn²(φ_ss − φ) − 2ζωn·φ̇, φ_ss = −atan(u·r/g).
+/// `[dynamics.lean]`: φ̈ = ωn²(φ_ss − φ) − 2ζωn·φ̇, φ_ss = −atan(u·r/g),
+/// within what the tyres can do to an inverted pendulum of height h:
+/// h·φ̈ = g·sin φ − a_y·cos φ with |a_y| ≤ μ·g.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LeanConfig {
@@ -111,6 +113,9 @@ pub struct LeanConfig {
     pub damping_ratio: f64,
     /// Largest steady lean, deg (either side).
     pub max_deg: f64,
+    /// Height of the centre of mass of bicycle and rider above the road
+    /// (the inverted pendulum whose lean acceleration the tyres bound), m.
+    pub cg_height_m: f64,
 }
 
 /// `[dynamics.low_speed]`: the tyres' slip angles are lateral slip
@@ -268,6 +273,9 @@ impl Default for LeanConfig {
             damping_ratio: 0.7,
             // tan 45° = 1: beyond μ ≈ 1 the tyres cannot hold the turn.
             max_deg: 45.0,
+            // Benchmark bicycle and rider (Meijaard 2007, Table 1): (85·0.9 + 4·0.7
+            // + 2·0.3 + 3·0.35)/94 = 0.86 m.
+            cg_height_m: 0.86,
         }
     }
 }
@@ -424,7 +432,8 @@ impl LeanConfig {
             30.0,
         )?;
         check_range(&format!("{p}.damping_ratio"), self.damping_ratio, 0.1, 3.0)?;
-        check_range(&format!("{p}.max_deg"), self.max_deg, 5.0, 60.0)
+        check_range(&format!("{p}.max_deg"), self.max_deg, 5.0, 60.0)?;
+        check_range(&format!("{p}.cg_height_m"), self.cg_height_m, 0.2, 3.0)
     }
 }
 

@@ -180,7 +180,12 @@ impl RandomConfig {
             0.0,
             1.0,
         )?;
-        check_range(&format!("{p}.change_min_s"), self.change_min_s, 0.02, 3600.0)?;
+        check_range(
+            &format!("{p}.change_min_s"),
+            self.change_min_s,
+            0.02,
+            3600.0,
+        )?;
         let lo = self.change_min_s;
         check(
             &format!("{p}.change_max_s"),

@@ -97,6 +97,11 @@ impl Chain {
         &self.scenario
     }
 
+    /// The bicycle dynamics (`None` for vehicle-motion scenarios).
+    pub fn bicycle(&self) -> Option<&Bicycle> {
+        self.bicycle.as_ref()
+    }
+
     /// Advance one frame.
     pub fn step(&mut self) -> FrameRecord {
         // Time from the frame count (no accumulated rounding).

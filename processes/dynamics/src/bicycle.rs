@@ -174,13 +174,15 @@ impl Bicycle {
         EnergyAccount::from_vector(&self.x)
     }
 
-    /// Kinetic energy of the planar motion ½m(u² + v²) + ½I_z·r² with the
-    /// bicycle's (blended) v and r, J.
+    /// Kinetic energy of the planar motion ½m(u² + v²) + ½I_z(φ)·r², with
+    /// the yaw inertia of the leaned bicycle I_z(φ) = I_z + m·h²·sin²φ, J.
     pub fn kinetic_energy_j(&self) -> f64 {
         let s = &self.state;
         let p = &self.params;
+        let sin = s.lean_rad.sin();
+        let iz = p.iz + p.mh2 * sin * sin;
         0.5 * p.m * (s.speed_mps * s.speed_mps + s.lateral_velocity_mps * s.lateral_velocity_mps)
-            + 0.5 * p.iz * s.yaw_rate_rad_s * s.yaw_rate_rad_s
+            + 0.5 * iz * s.yaw_rate_rad_s * s.yaw_rate_rad_s
     }
 
     /// Replace the state (tests, initial conditions). Pitch, pitch rate and

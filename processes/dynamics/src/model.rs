@@ -27,7 +27,7 @@ const INV_G: f64 = 1.0 / GRAVITY_MPS2;
 pub const SLIDE_SMOOTHING_MPS: f64 = 0.25;
 
 /// Number of integrated states.
-pub const N: usize = 15;
+pub const N: usize = 16;
 /// The integrated state vector: the motion, then the energy accounts.
 pub type Vector = SVector<f64, N>;
 
@@ -63,6 +63,9 @@ pub mod ix {
     pub const E_FALL: usize = 13;
     /// Work of gravity along the road (positive downhill), J.
     pub const E_GRAVITY: usize = 14;
+    /// Change of the yaw kinetic energy by the lean moving the mass off the
+    /// yaw axis (½·I_z'(φ)·φ̇·r², the rider's balancing work), J.
+    pub const E_LEAN: usize = 15;
 }
 
 /// What the bicycle is doing.
@@ -146,8 +149,11 @@ impl Controls {
 pub struct Params {
     pub(crate) m: f64,
     pub(crate) inv_m: f64,
+    /// Yaw inertia upright, kg·m².
     pub(crate) iz: f64,
-    pub(crate) inv_iz: f64,
+    /// m·h²: the yaw inertia grows by m·h²·sin²φ as the lean moves the
+    /// mass off the yaw axis, kg·m².
+    pub(crate) mh2: f64,
     pub(crate) wb: f64,
     pub(crate) lr: f64,
     pub(crate) lf: f64,
@@ -168,6 +174,10 @@ pub struct Params {
     /// 2ζωn, 1/s.
     pub(crate) lean_damp: f64,
     pub(crate) lean_max: f64,
+    /// g/h of the lean's inverted pendulum, 1/s².
+    pub(crate) g_over_h: f64,
+    /// Height of the centre of mass h, m.
+    pub(crate) cg_h: f64,
     /// Smallest speed the slip angles are referred to, m/s.
     pub(crate) u_ref: f64,
     pub(crate) steer_max: f64,
@@ -196,7 +206,7 @@ impl Params {
             m,
             inv_m: 1.0 / m,
             iz: cfg.yaw_inertia_kg_m2,
-            inv_iz: 1.0 / cfg.yaw_inertia_kg_m2,
+            mh2: m * cfg.lean.cg_height_m * cfg.lean.cg_height_m,
             wb,
             lr,
             lf,
@@ -217,6 +227,8 @@ impl Params {
             wn2: wn * wn,
             lean_damp: 2.0 * cfg.lean.damping_ratio * wn,
             lean_max: cfg.lean.max_deg.to_radians(),
+            g_over_h: GRAVITY_MPS2 / cfg.lean.cg_height_m,
+            cg_h: cfg.lean.cg_height_m,
             u_ref: cfg.low_speed.slip_reference_mps,
             steer_max: cfg.limits.steer_max_deg.to_radians(),
             torque_max: cfg.limits.pedal_torque_max_nm,
@@ -287,9 +299,13 @@ pub fn eval<const FLAT: bool>(p: &Params, x: &Vector, c: &Controls, an: &mut Anc
     let (v_d, r_d) = (x[ix::V], x[ix::R]);
     let mut dx = Vector::zeros();
     let normal = p.weight * cos_g;
+    let (phi, phi_dot) = (x[ix::PHI], x[ix::PHI_DOT]);
+    let (sin_phi, cos_phi) = sin_cos_lean(phi);
+    // Yaw inertia of the leaned bicycle: the mass sits h·sin φ off the axis.
+    let iz = p.iz + p.mh2 * sin_phi * sin_phi;
 
     let (lateral, drive, grip_use) = if c.phase == Phase::Riding {
-        riding(p, x, c, an, &mut dx, normal, sin_g, u_h)
+        riding(p, x, c, an, &mut dx, normal, sin_g, u_h, iz)
     } else {
         // Fallen or down: a Coulomb slide of the whole body along its
         // velocity over the ground (smoothed near rest), the spin decaying
@@ -304,14 +320,13 @@ pub fn eval<const FLAT: bool>(p: &Params, x: &Vector, c: &Controls, an: &mut Anc
         dx[ix::U] = du;
         dx[ix::V] = -u_h * r_d - k * v_d;
         dx[ix::R] = -p.inv_spin_tau * r_d;
-        dx[ix::E_FALL] = p.m * k * (u * u + v_d * v_d) + p.iz * p.inv_spin_tau * r_d * r_d;
+        dx[ix::E_FALL] = p.m * k * (u * u + v_d * v_d) + iz * p.inv_spin_tau * r_d * r_d;
         (Lateral { v: v_d, r: r_d }, 0.0, 0.0)
     };
 
     // Rider-balanced lean toward the steady lean (left turn → left lean →
     // negative ISO roll), held at its limit; fallen: onto the side it leans.
     let demand = -an.atan_lean(u_h * lateral.r * INV_G);
-    let (phi, phi_dot) = (x[ix::PHI], x[ix::PHI_DOT]);
     let target = if c.phase == Phase::Riding {
         demand.clamp(-p.lean_max, p.lean_max)
     } else if phi < 0.0 {
@@ -320,7 +335,10 @@ pub fn eval<const FLAT: bool>(p: &Params, x: &Vector, c: &Controls, an: &mut Anc
         p.lean_max
     };
     let mut d_phi = phi_dot;
-    let mut dd_phi = p.wn2 * (target - phi) - p.lean_damp * phi_dot;
+    // What the tyres allow: h·φ̈ = g·sin φ − a_y·cos φ with |a_y| ≤ μ·g cos γ.
+    // Beyond atan μ no lateral force rights the bicycle any more.
+    let (tip, hold) = (p.g_over_h * sin_phi, p.g_over_h * p.mu * cos_g * cos_phi);
+    let mut dd_phi = (p.wn2 * (target - phi) - p.lean_damp * phi_dot).clamp(tip - hold, tip + hold);
     if phi.abs() >= p.lean_max {
         let out = phi.signum();
         if out * d_phi > 0.0 {
@@ -331,6 +349,7 @@ pub fn eval<const FLAT: bool>(p: &Params, x: &Vector, c: &Controls, an: &mut Anc
         }
     }
     dx[ix::PSI] = lateral.r;
+    dx[ix::E_LEAN] = p.mh2 * sin_phi * cos_phi * d_phi * lateral.r * lateral.r;
     dx[ix::PHI] = d_phi;
     dx[ix::PHI_DOT] = dd_phi;
     dx[ix::S] = u_h;
@@ -361,6 +380,7 @@ fn riding(
     normal: f64,
     sin_g: f64,
     u_h: f64,
+    iz: f64,
 ) -> (Lateral, f64, f64) {
     let u = x[ix::U].max(0.0);
     let (v_d, r_d) = (x[ix::V], x[ix::R]);
@@ -388,7 +408,7 @@ fn riding(
 
     // Lateral / yaw: the single-track model with friction-circle tyres and
     // the full planar equations m(u̇ − v·r) = ΣF_x, m(v̇ + u·r) = ΣF_y,
-    // I_z·ṙ = M_z. The slip angles are referred to max(u_h, u_ref), so
+    // I_z(φ)·ṙ = M_z. The slip angles are referred to max(u_h, u_ref), so
     // nothing divides by the speed at standstill.
     let t = TyreInput {
         u_h,
@@ -409,7 +429,7 @@ fn riding(
     }
     dx[ix::U] = du;
     dx[ix::V] = (fy_f_y + tyres.fy_r) * p.inv_m - u_h * r_d;
-    dx[ix::R] = (p.lf * fy_f_y - p.lr * tyres.fy_r) * p.inv_iz;
+    dx[ix::R] = (p.lf * fy_f_y - p.lr * tyres.fy_r) / iz;
     dx[ix::E_RIDER] = drive * u;
     if x[ix::U] > 0.0 {
         dx[ix::E_DRAG] = drag * u;
@@ -445,6 +465,17 @@ pub fn eval_any(p: &Params, x: &Vector, c: &Controls, an: &mut Anchors) -> Eval 
     } else {
         eval::<false>(p, x, c, an)
     }
+}
+
+/// (sin φ, cos φ) for |φ| ≤ 60° (the largest lean limit) from their Taylor
+/// series: error below 3·10⁻⁵ — the lean's acceleration bound needs no
+/// more, and a polynomial is smooth and cheap in every RK4 stage.
+#[inline(always)]
+fn sin_cos_lean(phi: f64) -> (f64, f64) {
+    let p2 = phi * phi;
+    let s = phi * (1.0 - p2 / 6.0 * (1.0 - p2 / 20.0 * (1.0 - p2 / 42.0)));
+    let c = 1.0 - p2 / 2.0 * (1.0 - p2 / 12.0 * (1.0 - p2 / 30.0 * (1.0 - p2 / 56.0)));
+    (s, c)
 }
 
 /// Keep the lean within its limit after a step: clamp it and stop an

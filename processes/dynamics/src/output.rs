@@ -99,9 +99,20 @@ pub fn kinematics(p: &Params, x: &Vector, e: &Eval) -> Kinematics {
             - psi_dot * theta_dot * cf * st,
     );
 
-    // Head relative to the reference point (rigid body, body frame).
-    let d = p.head;
-    let a_rel_body = omega_dot.cross(&d) + omega.cross(&omega.cross(&d));
+    // Head relative to the reference point below the centre of mass, body
+    // frame. The bicycle leans about its contact line, which lies h·sin φ to
+    // the side of the reference point, so the offset d_eff = d + Rx(φ)ᵀ·
+    // (0, h·sin φ, 0) moves in the body with the lean:
+    // a_rel = d̈ + 2ω × ḋ + ω̇ × d_eff + ω × (ω × d_eff).
+    let h = p.cg_h;
+    let (s2, c2) = (2.0 * sf * cf, cf * cf - sf * sf);
+    let d = p.head + Vector3::new(0.0, h * sf * cf, -h * sf * sf);
+    let d_phi = Vector3::new(0.0, h * c2, -h * s2);
+    let d_dot = d_phi * phi_dot;
+    let d_ddot =
+        d_phi * phi_ddot + Vector3::new(0.0, -2.0 * h * s2, -2.0 * h * c2) * (phi_dot * phi_dot);
+    let a_rel_body =
+        d_ddot + 2.0 * omega.cross(&d_dot) + omega_dot.cross(&d) + omega.cross(&omega.cross(&d));
     Kinematics {
         pitch_rad: theta + 0.0,
         pitch_rate_rad_s: theta_dot + 0.0,

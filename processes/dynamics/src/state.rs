@@ -140,9 +140,9 @@ pub struct RideStatus {
 }
 
 /// Energy accounts, J, integrated with the motion (RK4, same stages).
-/// With the kinetic energy K = ½m(u² + v²) + ½I_z·r²:
-/// ΔK = rider + gravity − drag − rolling_brake − tyre_slip − fall, up to
-/// the low-speed blend's residual (docs/dynamics.md).
+/// With the kinetic energy K = ½m(u² + v²) + ½I_z(φ)·r²:
+/// ΔK = rider + gravity + lean − drag − rolling_brake − tyre_slip − fall,
+/// up to RK4's error and the speed's clamp at 0 (docs/dynamics.md).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct EnergyAccount {
     /// Work of the drive force, J.
@@ -157,6 +157,9 @@ pub struct EnergyAccount {
     pub tyre_slip_j: f64,
     /// Lost by the fallen bicycle sliding to a stop, J.
     pub fall_j: f64,
+    /// Put into the yaw motion by the lean changing the yaw inertia
+    /// (½·I_z'(φ)·φ̇·r²: the rider's balancing; either sign), J.
+    pub lean_j: f64,
 }
 
 impl EnergyAccount {
@@ -168,12 +171,13 @@ impl EnergyAccount {
             rolling_brake_j: x[ix::E_HOLD],
             tyre_slip_j: x[ix::E_SLIP],
             fall_j: x[ix::E_FALL],
+            lean_j: x[ix::E_LEAN],
         }
     }
 
     /// Energy in minus energy lost, J: the kinetic energy change it predicts.
     pub fn net_j(&self) -> f64 {
-        self.rider_j + self.gravity_j
+        self.rider_j + self.gravity_j + self.lean_j
             - self.drag_j
             - self.rolling_brake_j
             - self.tyre_slip_j

@@ -5,7 +5,7 @@
 use hexacue_common::config::dynamics::DynamicsConfig;
 use hexacue_common::constants::FRAME_PERIOD_S;
 use hexacue_common::wire::{DriverInput, VehicleMotion};
-use hexacue_dynamics::{Bicycle, BicycleState};
+use hexacue_dynamics::{Bicycle, BicycleState, RidePhase};
 
 /// `(t_s, steer_rad, pedal_torque_nm, brake)` of processes/input's figure6.
 const FIGURE6: [(f64, f64, f64, f64); 18] = [
@@ -142,8 +142,10 @@ fn adaptive_substeps_follow_a_fine_reference() {
             [2e-3, 1e-4, 2e-5, 3e-3, 2e-5, 0.03, 3e-3],
         ),
         (
+            // Until the capsize: the fallen bicycle's lean meets its stop a
+            // frame earlier or later, and a stop is no test of accuracy.
             "pull away at full lock",
-            pull_away_at_full_lock(),
+            pull_away_at_full_lock().into_iter().take(65).collect(),
             [1e-4, 1e-4, 5e-5, 1e-3, 3e-5, 0.03, 1e-3],
         ),
     ];
@@ -240,13 +242,13 @@ fn same_state_and_input_give_bit_identical_results() {
     let mut b = Bicycle::new(&cfg).expect("valid config");
     assert_eq!(run(&mut b), first, "another bicycle");
 
-    // A bicycle put into the same state by set_state (above the blend, where
-    // the reported v and r are the tyre model's) continues identically: no
-    // hidden history.
+    // A ridden bicycle put into the same state by set_state (which rides on)
+    // continues identically: no hidden history.
     let mut a = Bicycle::new(&cfg).expect("valid config");
     let mut checked = 0;
     for (k, i) in inputs.iter().enumerate() {
-        if a.state().speed_mps > 0.1 && k % 97 == 0 {
+        let riding = a.status().phase == RidePhase::Riding;
+        if riding && a.state().speed_mps > 0.1 && k % 97 == 0 {
             let mut c = Bicycle::new(&cfg).expect("valid config");
             c.set_state(*a.state());
             let (mc, ma) = (c.step(i, FRAME_PERIOD_S), a.step(i, FRAME_PERIOD_S));

@@ -166,10 +166,15 @@ fn a_bump_pitches_nose_up_then_down_and_loads_then_unloads() {
     );
 }
 
-/// Head position in the world from a motion sample.
-fn head_world(m: &VehicleMotion, head: [f64; 3]) -> Vector3<f64> {
+/// Head position in the world from a motion sample: the bicycle leans about
+/// its contact line, `h·sin φ` to the side of the reference point below the
+/// centre of mass.
+fn head_world(m: &VehicleMotion, head: [f64; 3], cg_height_m: f64) -> Vector3<f64> {
     let [phi, theta, psi] = m.attitude_rad;
-    Vector3::from(m.position_m) + rotation_rpy(phi, theta, psi) * Vector3::from(head)
+    let contact = Vector3::new(0.0, cg_height_m * phi.sin(), 0.0);
+    Vector3::from(m.position_m)
+        + rotation_rpy(0.0, theta, psi) * contact
+        + rotation_rpy(phi, theta, psi) * Vector3::from(head)
 }
 
 /// Largest differences between the output and finite differences of the
@@ -200,7 +205,7 @@ fn finite_difference_check(
         }
         let (m0, m1, m2) = (&hist[n - 3], &hist[n - 2], &hist[n - 1]);
         // Acceleration: central second difference of the head position.
-        let head = |m: &VehicleMotion| head_world(m, cfg.head_offset_m);
+        let head = |m: &VehicleMotion| head_world(m, cfg.head_offset_m, cfg.lean.cg_height_m);
         let a_fd = (head(m2) - 2.0 * head(m1) + head(m0)) / (dt * dt);
         let [phi, theta, psi] = m1.attitude_rad;
         let out_rot = match cfg.output_frame {
