@@ -72,7 +72,10 @@ pub(crate) fn ride(seed: u64, cfg: &RandomConfig) -> Vec<DriverKey> {
         };
         if t > 0.0 {
             // Hold the previous values up to the change.
-            keys.push(DriverKey { t_s: t, input: last });
+            keys.push(DriverKey {
+                t_s: t,
+                input: last,
+            });
         }
         keys.push(DriverKey {
             t_s: t + cfg.ramp_s.max(1e-6),

@@ -365,7 +365,12 @@ mod tests {
             t += 0.02;
         }
         assert!(most > 0.3 && most <= 0.78, "{most}");
-        for bad in ["builtin:random", "builtin:random:", "builtin:random:x", "builtin:random:-1"] {
+        for bad in [
+            "builtin:random",
+            "builtin:random:",
+            "builtin:random:x",
+            "builtin:random:-1",
+        ] {
             let e = Scenario::parse(bad, &cfg()).expect_err(bad).to_string();
             assert!(e.contains("builtin:random:SEED"), "{e}");
         }
