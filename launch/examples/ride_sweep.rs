@@ -61,6 +61,9 @@ struct Worst {
     not_running: u64,
     falls: u64,
     frames: u64,
+    scaled: u64,
+    limited: u64,
+    raw_use: f64,
     rms: Rms,
 }
 
@@ -102,6 +105,10 @@ fn ride(cfg: &Config, seed: u64, w: &mut Worst) -> anyhow::Result<()> {
         let f = r.motion.specific_force_mps2;
         w.f_xy = w.f_xy.max(f[0].hypot(f[1]));
         w.speed = w.speed.max(r.motion.speed_mps);
+        let ws = r.washout.workspace;
+        w.scaled += u64::from(ws.scale < 1.0);
+        w.limited += u64::from(ws.limited);
+        w.raw_use = w.raw_use.max(ws.usage);
         let pose = r.washout.pose;
         let pf = r.washout.platform_specific_force_mps2;
         if let Some(p) = prev_pose {
@@ -150,8 +157,8 @@ fn main() -> anyhow::Result<()> {
             cfg.sim.random.duration_s
         }
     );
-    println!("| mode | max \\|f_xy\\| m/s² | max speed m/s | max leg use % | frames past a limit | supervisor interventions | rejected | frames not running | falls |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("| mode | max \\|f_xy\\| m/s² | max speed m/s | falls | max leg use % (filters' pose) | frames scaled / leg-limited | frames past a limit | supervisor interventions | rejected | frames not running |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     let mut rms_rows = Vec::new();
     for mode in ["fixed", "fuzzy"] {
         let mut s = sets.clone();
@@ -162,15 +169,19 @@ fn main() -> anyhow::Result<()> {
             ride(&cfg, seed, &mut w)?;
         }
         println!(
-            "| {mode} | {:.2} | {:.2} | {:.1} | {} | {} | {} | {} | {} |",
+            "| {mode} | {:.2} | {:.2} | {} | {:.1} ({:.0}) | {} / {} of {} | {} | {} | {} | {} |",
             w.f_xy,
             w.speed,
+            w.falls,
             w.leg_use,
+            100.0 * w.raw_use,
+            w.scaled,
+            w.limited,
+            w.frames,
             w.past_limit,
             w.interventions,
             w.rejected,
             w.not_running,
-            w.falls
         );
         rms_rows.push((mode, w.rms));
     }

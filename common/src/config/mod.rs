@@ -15,6 +15,7 @@ pub mod rider;
 pub mod servo;
 pub mod sim;
 pub mod washout;
+pub mod workspace;
 
 use std::path::Path;
 
@@ -91,6 +92,9 @@ impl Config {
         self.servo.validate()?;
         self.sim.validate()?;
         self.graph.validate()?;
+        self.washout
+            .workspace
+            .validate_against(&self.graph.supervisor)?;
         Ok(())
     }
 

@@ -36,6 +36,8 @@ pub struct WashoutConfig {
     pub rotational: RotationalConfig,
     /// Fuzzy tuner: membership functions, output ranges, rules.
     pub fuzzy: FuzzyConfig,
+    /// The last stage: workspace and leg limits.
+    pub workspace: super::workspace::WorkspaceConfig,
 }
 
 /// `[washout.translational]`, arrays per axis `[x, y, z]`.
@@ -208,6 +210,7 @@ impl Default for WashoutConfig {
                 scale: [1.0, 1.0, 0.5],
             },
             fuzzy: FuzzyConfig::default(),
+            workspace: super::workspace::WorkspaceConfig::default(),
         }
     }
 }
@@ -367,7 +370,8 @@ impl WashoutConfig {
             OMEGA_MAX,
         )?;
         check_all("washout.rotational.scale", &r.scale, 0.0, 2.0)?;
-        self.fuzzy.validate()
+        self.fuzzy.validate()?;
+        self.workspace.validate()
     }
 }
 

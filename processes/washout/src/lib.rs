@@ -48,9 +48,12 @@ mod error;
 mod euler;
 mod filters;
 mod fuzzy;
+mod leg_limits;
 mod margins;
 mod washout;
+mod workspace;
 
 pub use error::WashoutError;
 pub use hexacue_common::config::washout::{WashoutConfig, WashoutMode};
 pub use washout::{Tuning, Washout, WashoutOutput};
+pub use workspace::WorkspaceReport;

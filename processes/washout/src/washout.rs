@@ -9,6 +9,7 @@ use nalgebra::Vector3;
 use crate::filters::{Lowpass1, Lowpass2, RateHighpass, TranslationalAxis};
 use crate::fuzzy::{input, out, FuzzyEngine, N_INPUTS, N_OUTPUTS};
 use crate::margins::Margins;
+use crate::workspace::{WorkspaceReport, WorkspaceStage};
 use crate::WashoutError;
 
 /// Fuzzy inputs and the parameters in use this frame (in fixed mode the
@@ -40,13 +41,15 @@ pub struct Tuning {
 /// One frame of washout output.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WashoutOutput {
-    /// Commanded platform pose.
+    /// Commanded platform pose (after the workspace stage).
     pub pose: Pose,
     /// Specific force the rider feels on the platform, platform frame,
     /// m/s²: `Rᵀ·(a_platform − g_world)` with `g_world = (0, 0, −g)`.
     pub platform_specific_force_mps2: [f64; 3],
     /// Fuzzy inputs and parameters of this frame.
     pub tuning: Tuning,
+    /// What the workspace stage did.
+    pub workspace: WorkspaceReport,
 }
 
 /// Parameters of the fixed mode, in engine units.
@@ -83,7 +86,12 @@ pub struct Washout {
     tilt: [f64; 2],
     rot: [RateHighpass; 3],
     lfsf_lpf: [Lowpass1; 3],
+    /// The filters' pose (before the workspace stage); its margins tune.
     pose: Pose,
+    workspace: WorkspaceStage,
+    /// Commanded translations of the last two frames, for the felt
+    /// acceleration when the workspace stage changed the pose.
+    commanded: [[f64; 3]; 2],
 }
 
 impl Washout {
@@ -116,6 +124,7 @@ impl Washout {
         let engine = FuzzyEngine::new(&cfg.fuzzy, &fixed_out)?;
         let order3 = t.order == 3;
         let margins = Margins::new(&platform);
+        let workspace = WorkspaceStage::new(&cfg.workspace, platform, dt_s);
         Ok(Washout {
             mode: cfg.mode,
             dt: dt_s,
@@ -135,6 +144,8 @@ impl Washout {
             rot: Default::default(),
             lfsf_lpf: Default::default(),
             pose: Pose::NEUTRAL,
+            workspace,
+            commanded: [[0.0; 3]; 2],
         })
     }
 
@@ -152,6 +163,14 @@ impl Washout {
         self.lfsf_lpf = Default::default();
         self.pose = Pose::NEUTRAL;
         self.pose_margins = self.margins.normalised_and_rotation(&Pose::NEUTRAL).0;
+        self.workspace.reset();
+        self.commanded = [[0.0; 3]; 2];
+    }
+
+    /// Frames in which the workspace stage's leg limits acted (and forward
+    /// kinematics failures, never seen), since construction.
+    pub fn workspace_counters(&self) -> (u64, u64) {
+        (self.workspace.limited_frames, self.workspace.fk_failures)
     }
 
     /// One frame: vehicle specific force (m/s², vehicle frame, `(0, 0, +g)`
@@ -227,12 +246,31 @@ impl Washout {
             pitch_rad: angle[1] + self.tilt[1],
             yaw_rad: angle[2],
         };
-        // Margins of the new pose for the next frame; its rotation R on the way.
-        let (next_margins, r) = self.margins.normalised_and_rotation(&self.pose);
+        // Margins of the filters' pose for the next frame; its rotation R on
+        // the way.
+        let (next_margins, mut r) = self.margins.normalised_and_rotation(&self.pose);
         self.pose_margins = next_margins;
-        let felt = r.transpose() * (Vector3::from(accel) + Vector3::new(0.0, 0.0, GRAVITY_MPS2));
+        // The last stage: inside the workspace and the leg limits.
+        let (command, ws) = self.workspace.step(&self.pose);
+        let mut a = Vector3::from(accel);
+        if ws.scale != 1.0 || ws.limited {
+            r = command.rotation().into_inner();
+            a = if ws.limited {
+                // The acceleration of the commanded translation over the last
+                // two frames.
+                let [p1, p2] = self.commanded;
+                let p0 = [command.x_m, command.y_m, command.z_m];
+                Vector3::from(core::array::from_fn(|i| {
+                    (p0[i] - 2.0 * p1[i] + p2[i]) / (dt * dt)
+                }))
+            } else {
+                a * ws.scale
+            };
+        }
+        self.commanded = [[command.x_m, command.y_m, command.z_m], self.commanded[0]];
+        let felt = r.transpose() * (a + Vector3::new(0.0, 0.0, GRAVITY_MPS2));
         WashoutOutput {
-            pose: self.pose,
+            pose: command,
             platform_specific_force_mps2: [felt.x, felt.y, felt.z],
             tuning: Tuning {
                 dl: [m[0], m[1], m[2]],
@@ -244,6 +282,7 @@ impl Washout {
                 k: p.k,
                 tilt_rate_limit_rad_s: p.tilt_rate,
             },
+            workspace: ws,
         }
     }
 

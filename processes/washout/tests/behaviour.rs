@@ -1,5 +1,8 @@
 //! Washout behaviour through the public API: signs (ISO 8855), gravity,
-//! tilt-rate limit, tuning ranges, reset, errors.
+//! tilt-rate limit, tuning ranges, reset, errors. These are properties of the
+//! filters and the tuner (the paper's washout): the workspace stage behind
+//! them is off here, except where a test says so (its own tests are in
+//! `workspace.rs` and `tests/rides.rs`).
 
 // Per-axis checks index parallel arrays (rate, scale, pose) by axis.
 #![allow(clippy::needless_range_loop)]
@@ -14,7 +17,18 @@ fn rig() -> StewartPlatform {
     StewartPlatform::new(&KinematicsConfig::default()).expect("default rig")
 }
 
+/// The filters and the tuner alone (workspace stage off).
 fn washout(mode: WashoutMode) -> Washout {
+    let mut cfg = WashoutConfig {
+        mode,
+        ..WashoutConfig::default()
+    };
+    cfg.workspace.enabled = false;
+    Washout::new(&cfg, rig(), DT).expect("valid config")
+}
+
+/// The whole washout, workspace stage included.
+fn full_washout(mode: WashoutMode) -> Washout {
     let cfg = WashoutConfig {
         mode,
         ..WashoutConfig::default()
@@ -261,10 +275,10 @@ proptest! {
     }
 
     /// With rates as well, every output stays finite and every tuning
-    /// input stays in its documented range.
+    /// input stays in its documented range (workspace stage on).
     #[test]
     fn outputs_stay_finite_and_inputs_normalised(segs in segments()) {
-        let mut w = washout(WashoutMode::Fuzzy);
+        let mut w = full_washout(WashoutMode::Fuzzy);
         for (f, r, n) in segs {
             for _ in 0..n {
                 let out = w.step(&[f[0], f[1], G + f[2]], &r);
