@@ -203,11 +203,17 @@ impl Default for WashoutConfig {
                 max_tilt_deg: 12.0,
             },
             rotational: RotationalConfig {
-                // FSX-driven rig: 1.0 rad/s (roll, pitch); yaw the same.
-                omega_rad_s: [1.0, 1.0, 1.0],
-                // Full roll/pitch rate; half yaw rate (sustained bicycle
-                // yaw rates would otherwise use the whole yaw stroke).
-                scale: [1.0, 1.0, 0.5],
+                // FSX-driven rig: 1.0 rad/s (roll, pitch). Yaw 1.5: measured on
+                // seeded random rides (docs/washout.md, yaw cueing), the cutoff
+                // keeps a 0.62 correlation with the bicycle's yaw rate at a
+                // 99th-percentile excursion of 8.9° with the scale below.
+                omega_rad_s: [1.0, 1.0, 1.5],
+                // Roll 0.3: the channel sees the bicycle's lean rate, and a
+                // lean swing of ±35° at scale 1 needs ±30° of roll (the default
+                // rig has ±16.7° alone); pitch 1 (the road's, 0 on level
+                // ground); yaw 0.2 (bicycle yaw rates of 1–2 rad/s in a turn:
+                // peak yaw 10.8° on the random rides, docs/washout.md).
+                scale: [0.3, 1.0, 0.2],
             },
             fuzzy: FuzzyConfig::default(),
             workspace: super::workspace::WorkspaceConfig::default(),
@@ -248,8 +254,9 @@ impl Default for FuzzyConfig {
                 },
                 // Rotational: the fixed 1 rad/s at M of 0.4 … 3.
                 w_hpf_theta_rad_s: Range3 {
-                    min: [0.4, 0.4, 0.4],
-                    max: [3.0, 3.0, 3.0],
+                    // Yaw 1 … 4 rad/s: M ≈ 1.7, near the fixed 1.5 (yaw cueing).
+                    min: [0.4, 0.4, 1.0],
+                    max: [3.0, 3.0, 4.0],
                     set_fractions: [0.0, 0.1, 0.23, 0.5, 1.0],
                 },
                 // §5.2: K large for small LFSF, smaller for large LFSF; the
