@@ -68,7 +68,12 @@ fn limit_frames(summary: &str) -> u64 {
 
 #[test]
 fn every_builtin_in_both_modes_stays_within_limits() {
-    for scenario in ["builtin:figure6", "builtin:sine", "builtin:step"] {
+    for scenario in [
+        "builtin:figure6",
+        "builtin:sine",
+        "builtin:step",
+        "builtin:random:8",
+    ] {
         for mode in ["fixed", "fuzzy"] {
             let out = ok(&hexacue(&[
                 "sim",
@@ -215,6 +220,54 @@ fn same_input_gives_the_same_output_bit_for_bit() {
     let (ta, tb) = (std::fs::read(&a).expect("a"), std::fs::read(&b).expect("b"));
     assert!(ta.len() > 10_000);
     assert!(ta == tb, "two runs of the same scenario differ");
+}
+
+#[test]
+fn random_ride_is_the_same_ride_bit_for_bit() {
+    let a = tmp("rnd-a.csv");
+    let b = tmp("rnd-b.csv");
+    for p in [&a, &b] {
+        ok(&hexacue(&[
+            "sim",
+            "--scenario",
+            "builtin:random:42",
+            "--no-servo",
+            "--out",
+            p.to_str().expect("utf8"),
+        ]));
+    }
+    let (ta, tb) = (std::fs::read(&a).expect("a"), std::fs::read(&b).expect("b"));
+    assert!(ta.len() > 10_000);
+    assert!(ta == tb, "two runs of the same seed differ");
+}
+
+/// Issue 8's gentle ride as the user tried it: a driver-input CSV, steering
+/// ±0.15 rad at 0.3 Hz and 40 N·m for 60 s, `--no-servo`. It used to command
+/// 1,983 % of the stroke with 1,606 frames past a limit.
+#[test]
+fn gentle_sine_ride_csv_stays_within_the_limits() {
+    let csv = tmp("gentle.csv");
+    let mut text = String::from("t_s,steer_rad,pedal_torque_nm,brake\n");
+    for k in 0..=3000 {
+        let t = k as f64 * 0.02;
+        let steer = 0.15 * (std::f64::consts::TAU * 0.3 * t).sin();
+        text.push_str(&format!("{t},{steer},40,0\n"));
+    }
+    std::fs::write(&csv, text).expect("write");
+    let out = ok(&hexacue(&[
+        "sim",
+        "--scenario",
+        csv.to_str().expect("utf8"),
+        "--no-servo",
+    ]));
+    assert_eq!(limit_frames(&out), 0, "{out}");
+    let leg_use: f64 = out
+        .lines()
+        .find_map(|l| l.strip_prefix("peak leg use: "))
+        .and_then(|v| v.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no leg use in\n{out}"));
+    assert!(leg_use < 100.0, "{out}");
 }
 
 #[test]

@@ -146,6 +146,12 @@ pub fn run(cfg: &Config, args: &SimArgs) -> Result<i32> {
     let mode = format!("{:?}", cfg.washout.mode).to_lowercase();
     println!("scenario: {} (washout {mode})", chain.scenario().name());
     print!("{}", summary.report());
+    if let Some(b) = chain.bicycle() {
+        println!(
+            "bicycle: falls {} (a capsize: the rider falls, slides to a stop and rides on)",
+            b.status().falls
+        );
+    }
     let simulated = frames as f64 * FRAME_PERIOD_S;
     println!(
         "wall time: {:.3} s ({:.0}× real time)",

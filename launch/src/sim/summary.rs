@@ -54,6 +54,13 @@ pub struct Summary {
     pub peak_leg_acceleration_mps2: f64,
     /// Frames in which a limit would have been exceeded.
     pub limits: LimitCounts,
+    /// Frames in which the washout's workspace stage scaled the pose toward
+    /// neutral, and the smallest scale.
+    pub workspace_scaled: u64,
+    /// Smallest scale toward neutral (1 = none).
+    pub workspace_min_scale: f64,
+    /// Frames in which the workspace stage's leg limits acted.
+    pub workspace_limited: u64,
     /// Servo figures (when the emulator ran).
     pub servo: Option<ServoSummary>,
     leg_min: f64,
@@ -76,6 +83,9 @@ impl Summary {
             peak_leg_velocity_mps: 0.0,
             peak_leg_acceleration_mps2: 0.0,
             limits: LimitCounts::default(),
+            workspace_scaled: 0,
+            workspace_min_scale: 1.0,
+            workspace_limited: 0,
             servo: None,
             leg_min: platform.leg_min_m(),
             leg_max: platform.leg_max_m(),
@@ -90,6 +100,10 @@ impl Summary {
     /// Account for one frame.
     pub fn add(&mut self, r: &FrameRecord) {
         self.frames += 1;
+        let ws = &r.washout.workspace;
+        self.workspace_scaled += u64::from(ws.scale < 1.0);
+        self.workspace_min_scale = self.workspace_min_scale.min(ws.scale);
+        self.workspace_limited += u64::from(ws.limited);
         let pose = r.washout.pose.to_array();
         let finite = pose.iter().chain(r.legs_m.iter()).all(|v| v.is_finite());
         for (i, &v) in pose.iter().enumerate() {
@@ -189,6 +203,10 @@ impl Summary {
         s.push_str(&format!(
             "frames with a limit exceeded: {} (length {}, velocity {}, acceleration {})\n",
             self.limits.any, self.limits.length, self.limits.velocity, self.limits.acceleration
+        ));
+        s.push_str(&format!(
+            "workspace stage: pose scaled toward neutral in {} frames (smallest scale {:.3}), leg limits in {} frames\n",
+            self.workspace_scaled, self.workspace_min_scale, self.workspace_limited
         ));
         if let Some(v) = &self.servo {
             s.push_str(&format!(
