@@ -80,7 +80,23 @@ fn step_does_not_allocate() {
     for i in 0..600 {
         std::hint::black_box(bike.step(&inputs[i % 3], 0.02));
     }
+    // A capsize at full lock and full pedal: slide, fall, lie, ride on.
+    let lock = DriverInput {
+        steer_rad: 0.8,
+        pedal_torque_nm: 250.0,
+        brake: 0.0,
+    };
+    for _ in 0..600 {
+        std::hint::black_box(bike.step(&lock, 0.02));
+    }
+    std::hint::black_box(bike.energy());
+    bike.restart();
     bike.reset();
     let after = ALLOCATIONS.load(Ordering::Relaxed);
+    assert!(
+        bike.status().falls >= 1,
+        "the ride fell: {:?}",
+        bike.status()
+    );
     assert_eq!(after - before, 0, "step allocated");
 }

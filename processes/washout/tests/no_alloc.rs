@@ -75,6 +75,15 @@ fn step_does_not_allocate() {
             );
             sum += o.pose.x_m + o.tuning.w_hpf_d_rad_s[0];
         }
+        // Far past the workspace, with steps: the stage scales, limits the
+        // legs and solves the forward kinematics.
+        for k in 0..400 {
+            let s = if (k / 25) % 2 == 0 { 1.0 } else { -1.0 };
+            let o = w.step(&[12.0 * s, -9.0 * s, G], &[2.0 * s, 0.0, 2.5 * s]);
+            sum += o.pose.yaw_rad;
+        }
+        let (limited, _) = w.workspace_counters();
+        assert!(limited > 0, "{mode:?}: the leg limits acted");
         w.reset();
         TRACKING.with(|t| t.set(false));
         let after = ALLOCATIONS.load(Ordering::SeqCst);
