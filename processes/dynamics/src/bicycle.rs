@@ -18,6 +18,12 @@ use crate::state::{BicycleState, Derived, EnergyAccount, RideStatus};
 /// Longest frame integrated in one call; longer `dt_s` is clamped (and counted), s.
 pub const MAX_DT_S: f64 = 0.1;
 
+/// At rest, lateral velocity, yaw rate, lean and lean rate below this are
+/// set to exactly 0 (m/s, rad/s, rad): their exponential decay would
+/// otherwise go on forever, through subnormal numbers (slow arithmetic),
+/// and keep the at-rest frame from being skipped.
+pub const REST_SNAP: f64 = 1e-12;
+
 /// Grip use (share of a tyre's friction circle) from which the tyres count
 /// as sliding in [`RideStatus::sliding`].
 pub const SLIDING_GRIP_USE: f64 = 0.95;
@@ -138,6 +144,16 @@ impl Bicycle {
         } else {
             0.0
         };
+        if dt > 0.0 && self.x[ix::U] == 0.0 {
+            let tiny = [ix::V, ix::R, ix::PHI, ix::PHI_DOT]
+                .iter()
+                .all(|&i| self.x[i].abs() < REST_SNAP);
+            if tiny {
+                for i in [ix::V, ix::R, ix::PHI, ix::PHI_DOT] {
+                    self.x[i] = 0.0;
+                }
+            }
+        }
         if dt > 0.0 {
             self.rider.after_frame(mean_power, dt);
             let next = self

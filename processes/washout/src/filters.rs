@@ -7,6 +7,23 @@
 
 use crate::discretize::{Cached1, Cached2};
 
+/// States below this magnitude are set to 0: a filter at rest decays
+/// exponentially forever, and products of such states become subnormal
+/// numbers, whose arithmetic is slow (a 600 s ride ending at rest ran 4×
+/// slower). 1e-150 m (rad, m/s²) is far below any effect; the products of
+/// two states stay normal.
+const FLUSH: f64 = 1e-150;
+
+/// `x`, or 0 below [`FLUSH`].
+#[inline(always)]
+pub(crate) fn flush(x: f64) -> f64 {
+    if x.abs() < FLUSH {
+        0.0
+    } else {
+        x
+    }
+}
+
 /// Output of one translational axis at the end of the frame.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct TranslationalOut {
@@ -53,9 +70,14 @@ impl TranslationalAxis {
             None => a,
         };
         let (a0, a1) = (omega * omega, 2.0 * zeta * omega);
-        self.pv = self.osc.get(a0, a1, 1.0, dt).step(self.pv, self.u_prev, u);
-        self.a_prev = a;
-        self.u_prev = u;
+        self.pv = self
+            .osc
+            .get(a0, a1, 1.0, dt)
+            .step(self.pv, self.u_prev, u)
+            .map(flush);
+        self.w = flush(self.w);
+        self.a_prev = flush(a);
+        self.u_prev = flush(u);
         TranslationalOut {
             position: self.pv[0],
             acceleration: u - a1 * self.pv[1] - a0 * self.pv[0],
@@ -78,8 +100,9 @@ impl Lowpass2 {
         self.s = self
             .foh
             .get(a0, 2.0 * zeta * omega, a0, dt)
-            .step(self.s, self.u_prev, u);
-        self.u_prev = u;
+            .step(self.s, self.u_prev, u)
+            .map(flush);
+        self.u_prev = flush(u);
         self.s[0]
     }
 }
@@ -96,11 +119,12 @@ pub(crate) struct RateHighpass {
 impl RateHighpass {
     /// Advance one frame with rate `u`; returns `(θ_H, θ̇_H)`.
     pub fn step(&mut self, u: f64, omega: f64, dt: f64) -> (f64, f64) {
-        self.angle = self
-            .foh
-            .get(omega, 1.0, dt)
-            .step(self.angle, self.u_prev, u);
-        self.u_prev = u;
+        self.angle = flush(
+            self.foh
+                .get(omega, 1.0, dt)
+                .step(self.angle, self.u_prev, u),
+        );
+        self.u_prev = flush(u);
         (self.angle, u - omega * self.angle)
     }
 }
@@ -116,8 +140,8 @@ pub(crate) struct Lowpass1 {
 impl Lowpass1 {
     /// Advance one frame; returns `y`.
     pub fn step(&mut self, u: f64, omega: f64, dt: f64) -> f64 {
-        self.y = self.foh.get(omega, omega, dt).step(self.y, self.u_prev, u);
-        self.u_prev = u;
+        self.y = flush(self.foh.get(omega, omega, dt).step(self.y, self.u_prev, u));
+        self.u_prev = flush(u);
         self.y
     }
 }

@@ -225,7 +225,9 @@ impl Washout {
         }
         let max_step = p.tilt_rate * dt;
         for j in 0..2 {
-            self.tilt[j] += (target[j] - self.tilt[j]).clamp(-max_step, max_step);
+            self.tilt[j] = crate::filters::flush(
+                self.tilt[j] + (target[j] - self.tilt[j]).clamp(-max_step, max_step),
+            );
         }
         // Rotational channel: high-passed rates integrated to angles.
         let mut angle = [0.0; 3];
