@@ -31,14 +31,16 @@ fn input(k: u64) -> ([f64; 3], [f64; 3]) {
 
 fn bench(c: &mut Criterion) {
     let rig = StewartPlatform::new(&KinematicsConfig::default()).expect("default rig");
-    for (name, mode) in [
-        ("washout_step_fuzzy", WashoutMode::Fuzzy),
-        ("washout_step_fixed", WashoutMode::Fixed),
+    for (name, mode, stage) in [
+        ("washout_step_fuzzy", WashoutMode::Fuzzy, true),
+        ("washout_step_fixed", WashoutMode::Fixed, true),
+        ("washout_step_fuzzy_stage_off", WashoutMode::Fuzzy, false),
     ] {
-        let cfg = WashoutConfig {
+        let mut cfg = WashoutConfig {
             mode,
             ..WashoutConfig::default()
         };
+        cfg.workspace.enabled = stage;
         let mut w = Washout::new(&cfg, rig.clone(), DT).expect("valid config");
         // Warm into a moving state.
         for k in 0..500 {
