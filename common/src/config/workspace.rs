@@ -131,3 +131,42 @@ impl WorkspaceConfig {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+
+    #[test]
+    fn defaults_are_within_the_supervisors_limits() {
+        let cfg = Config::default();
+        cfg.washout.workspace.validate().expect("own ranges");
+        cfg.washout
+            .workspace
+            .validate_against(&cfg.graph.supervisor)
+            .expect("no looser than the supervisor");
+    }
+
+    #[test]
+    fn a_looser_limit_than_the_supervisors_names_both_keys() {
+        let err = Config::load(
+            None,
+            &["washout.workspace.leg_velocity_max_mps=0.5".to_string()],
+        )
+        .expect_err("looser than 0.4 m/s");
+        let msg = err.to_string();
+        assert!(
+            msg.contains("washout.workspace.leg_velocity_max_mps")
+                && msg.contains("graph.supervisor.leg_velocity_max_mps = 0.4"),
+            "{msg}"
+        );
+        let err = Config::load(None, &["washout.workspace.leg_margin_m=0.001".to_string()])
+            .expect_err("a smaller margin");
+        assert!(err
+            .to_string()
+            .contains("at least graph.supervisor.leg_margin_m"));
+        let err =
+            Config::load(None, &["washout.workspace.knee=1.0".to_string()]).expect_err("knee 1");
+        assert!(err.to_string().contains("washout.workspace.knee"));
+    }
+}

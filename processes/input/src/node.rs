@@ -24,8 +24,9 @@ use hexacue_runtime::time::{monotonic_ns, FrameClock};
 #[derive(Debug, Parser)]
 #[command(name = "hexacue-input", version)]
 struct Args {
-    /// Scenario: builtin:figure6 | a driver-input CSV file (vehicle-motion
-    /// scenarios bypass the dynamics and run in `hexacue sim`).
+    /// Scenario: builtin:figure6 | builtin:random:SEED | a driver-input CSV
+    /// file (vehicle-motion scenarios bypass the dynamics and run in
+    /// `hexacue sim`).
     #[arg(long, default_value = "builtin:figure6", value_name = "SPEC")]
     scenario: String,
     /// What to do when the ride ends.
@@ -54,7 +55,7 @@ pub fn run() -> anyhow::Result<()> {
     if scenario.kind() != ScenarioKind::Driver {
         return Err(UsageError(format!(
             "scenario `{}` gives vehicle motion, not driver input: the graph's input reader feeds \
-             the bicycle dynamics, so use builtin:figure6 or a driver-input CSV (vehicle-motion \
+             the bicycle dynamics, so use builtin:figure6, builtin:random:SEED or a driver-input CSV (vehicle-motion \
              scenarios run in `hexacue sim`)",
             args.scenario
         ))

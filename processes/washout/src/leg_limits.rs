@@ -240,7 +240,7 @@ mod tests {
                     let v = (p - p0) / DT;
                     let a = (v - v0) / DT;
                     let j = (a - a0) / DT;
-                    prop_assert!(p >= 0.568 - 1e-12 && p <= 0.772 + 1e-12, "p {}", p);
+                    prop_assert!((0.568 - 1e-12..=0.772 + 1e-12).contains(&p), "p {}", p);
                     prop_assert!(v.abs() <= 0.36 * 1.02, "v {}", v);
                     prop_assert!(a.abs() <= 5.4 * 1.02, "a {}", a);
                     prop_assert!(j.abs() <= 135.0 * 1.02, "j {}", j);

@@ -149,7 +149,7 @@ impl WorkspaceStage {
                 pose = scaled(raw, scale);
                 legs = self.platform.inverse(&pose);
                 got = self.usage(&legs);
-                if !(got > 0.0) {
+                if got.is_nan() || got <= 0.0 {
                     break;
                 }
             }
