@@ -134,7 +134,6 @@ impl WorkspaceConfig {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use crate::config::Config;
 
     #[test]
