@@ -530,3 +530,53 @@ fn a_launch_file_with_a_cycle_is_refused_with_exit_2() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("cycle") && err.contains("a → b → a"), "{err}");
 }
+
+/// Issue 8's harsh ride through the graph (full-lock steering at speed, up
+/// to 250 N·m, 30 s): the washout keeps it inside the workspace, so the
+/// supervisor rejects nothing and the ride ends parked by its end.
+#[test]
+fn a_harsh_random_ride_through_the_graph_ends_parked_by_the_ride_end() {
+    let _serial = serial();
+    let p = prefix("harsh");
+    let json = summary_path(&p);
+    let out = hexacue()
+        .args([
+            "run",
+            "--prefix",
+            &p,
+            "--quiet",
+            "--scenario",
+            "builtin:random:5",
+            "--at-end",
+            "stop",
+            "--set",
+            "sim.random.steer_amplitude_rad=0.785",
+            "--set",
+            "sim.random.pedal_torque_max_nm=250.0",
+            "--set",
+            "sim.random.duration_s=30.0",
+            "--summary-json",
+        ])
+        .arg(&json)
+        .output()
+        .expect("hexacue run");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("summary")).expect("json");
+    let _ = std::fs::remove_file(&json);
+    assert_eq!(summary["ended_by"], "ride-end", "{summary:#}");
+    assert_eq!(
+        summary["supervisor"]["final_state"], "parked",
+        "{summary:#}"
+    );
+    assert_eq!(summary["supervisor"]["rejected"], 0, "{summary:#}");
+    let tr = summary["supervisor"]["transitions"]
+        .as_array()
+        .expect("transitions");
+    assert!(
+        tr.iter().all(|t| t["to"] != "hold" && t["to"] != "fault"),
+        "{tr:?}"
+    );
+    assert!(summary["duration_s"].as_f64().expect("duration") >= 29.0);
+}

@@ -145,6 +145,11 @@ impl Chain {
         &self.scenario
     }
 
+    /// The bicycle dynamics (`None` for vehicle-motion scenarios).
+    pub fn bicycle(&self) -> Option<&Bicycle> {
+        self.bicycle.as_ref()
+    }
+
     /// The safety supervisor (state, counters).
     pub fn supervisor(&self) -> &Supervisor {
         &self.supervisor

@@ -67,10 +67,65 @@ pub struct RunArgs {
     /// No live status line.
     #[arg(long)]
     pub quiet: bool,
+    /// The ride of the input process (overrides its launch-file args): a
+    /// built-in (`builtin:figure6`, `builtin:random:SEED`) or a driver-input
+    /// CSV file.
+    #[arg(long, value_name = "SCENARIO")]
+    pub scenario: Option<String>,
+    /// At the end of the ride: `stop` parks and stops the graph, `hold`
+    /// keeps the last input until `--duration` or Ctrl-C, `loop` rides again.
+    #[arg(long, value_enum, value_name = "WHAT")]
+    pub at_end: Option<RideEnd>,
     /// Inject a fault: KIND:PROCESS@AT[+FOR], KIND one of kill, stop, exit,
     /// nan (e.g. `kill:washout@8s`, `stop:dynamics@12s+300ms`); repeatable.
     #[arg(long = "inject", value_name = "SPEC")]
     pub inject: Vec<String>,
+}
+
+/// `hexacue run --at-end`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RideEnd {
+    /// Park and stop the graph.
+    Stop,
+    /// Hold the last input until `--duration` or a signal.
+    Hold,
+    /// Ride again.
+    Loop,
+}
+
+/// Apply `--scenario` and `--at-end` to the input processes of `launch`.
+fn choose_ride(launch: &mut Launch, args: &RunArgs) {
+    if args.scenario.is_none() && args.at_end.is_none() {
+        return;
+    }
+    if let Some(end) = args.at_end {
+        launch.graph.stop_at_ride_end = end == RideEnd::Stop;
+    }
+    for p in &mut launch.processes {
+        if p.exe != Executable::Stage(StageKind::Input) {
+            continue;
+        }
+        let old = std::mem::take(&mut p.section.args);
+        let mut it = old.into_iter();
+        while let Some(a) = it.next() {
+            let replaced = (a == "--scenario" && args.scenario.is_some())
+                || (a == "--at-end" && args.at_end.is_some());
+            if replaced {
+                it.next();
+            } else {
+                p.section.args.push(a);
+            }
+        }
+        if let Some(s) = &args.scenario {
+            p.section.args.extend(["--scenario".to_string(), s.clone()]);
+        }
+        if let Some(end) = args.at_end {
+            let v = if end == RideEnd::Loop { "loop" } else { "hold" };
+            p.section
+                .args
+                .extend(["--at-end".to_string(), v.to_string()]);
+        }
+    }
 }
 
 const POLL: Duration = Duration::from_millis(20);
@@ -78,7 +133,8 @@ const POLL: Duration = Duration::from_millis(20);
 /// Run `hexacue run`; `config` is the global `--config`/`--set`, passed to
 /// every process. Returns the exit code.
 pub fn run_command(args: RunArgs, config: &GlobalArgs) -> Result<i32> {
-    let launch = Launch::load(args.launch_file.as_deref())?;
+    let mut launch = Launch::load(args.launch_file.as_deref())?;
+    choose_ride(&mut launch, &args);
     let prefix = args
         .prefix
         .clone()

@@ -80,6 +80,13 @@ pub struct Summary {
     pub sent_limits: LimitCounts,
     /// What the supervisor did.
     pub supervisor: SupervisorSummary,
+    /// Frames in which the washout's workspace stage scaled the pose toward
+    /// neutral, and the smallest scale.
+    pub workspace_scaled: u64,
+    /// Smallest scale toward neutral (1 = none).
+    pub workspace_min_scale: f64,
+    /// Frames in which the workspace stage's leg limits acted.
+    pub workspace_limited: u64,
     /// Servo figures (when the emulator ran).
     pub servo: Option<ServoSummary>,
     leg_min: f64,
@@ -111,6 +118,9 @@ impl Summary {
             limits: LimitCounts::default(),
             sent_limits: LimitCounts::default(),
             supervisor: SupervisorSummary::default(),
+            workspace_scaled: 0,
+            workspace_min_scale: 1.0,
+            workspace_limited: 0,
             servo: None,
             leg_min: platform.leg_min_m(),
             leg_max: platform.leg_max_m(),
@@ -125,6 +135,10 @@ impl Summary {
     /// Account for one frame.
     pub fn add(&mut self, r: &FrameRecord) {
         self.frames += 1;
+        let ws = &r.washout.workspace;
+        self.workspace_scaled += u64::from(ws.scale < 1.0);
+        self.workspace_min_scale = self.workspace_min_scale.min(ws.scale);
+        self.workspace_limited += u64::from(ws.limited);
         let pose = r.washout.pose.to_array();
         for (i, &v) in pose.iter().enumerate() {
             self.pose_min[i] = self.pose_min[i].min(v);
@@ -293,6 +307,10 @@ impl Summary {
                 sup.motion_rejected
             ));
         }
+        s.push_str(&format!(
+            "workspace stage: pose scaled toward neutral in {} frames (smallest scale {:.3}), leg limits in {} frames\n",
+            self.workspace_scaled, self.workspace_min_scale, self.workspace_limited
+        ));
         if let Some(v) = &self.servo {
             s.push_str(&format!(
                 "servo: max following error {:.3} mm, max |actual − command| {:.2} mm, max |iq| {:.2} A, fault frames {}, frames not enabled {}\n",

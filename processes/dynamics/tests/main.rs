@@ -4,6 +4,7 @@
 hexacue_test_support::counting_allocator!();
 
 mod adaptive;
+mod any_ride;
 mod no_alloc;
 mod physics;
 mod terrain_output;

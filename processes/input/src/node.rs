@@ -26,8 +26,9 @@ use crate::{Scenario, ScenarioFrame, ScenarioKind};
 /// Options of `hexacue node input`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct NodeArgs {
-    /// Scenario: builtin:figure6 | a driver-input CSV file (vehicle-motion
-    /// scenarios bypass the dynamics and run in `hexacue sim`).
+    /// Scenario: builtin:figure6 | builtin:random:SEED | a driver-input CSV
+    /// file (vehicle-motion scenarios bypass the dynamics and run in
+    /// `hexacue sim`).
     #[arg(long, default_value = "builtin:figure6", value_name = "SPEC")]
     pub scenario: String,
     /// What to do when the ride ends.
@@ -57,7 +58,7 @@ pub fn driver_scenario(spec: &str, cfg: &Config) -> anyhow::Result<Scenario> {
     if scenario.kind() != ScenarioKind::Driver {
         return Err(UsageError(format!(
             "scenario `{spec}` gives vehicle motion, not driver input: the graph's input process \
-             feeds the bicycle dynamics, so use builtin:figure6 or a driver-input CSV \
+             feeds the bicycle dynamics, so use builtin:figure6, builtin:random:SEED or a driver-input CSV \
              (vehicle-motion scenarios run in `hexacue sim`)"
         ))
         .into());

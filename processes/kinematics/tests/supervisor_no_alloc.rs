@@ -65,8 +65,9 @@ fn every_state_runs_without_allocating() {
         }
     }
     assert_eq!(thread_allocations() - before, 0, "the supervisor allocated");
-    // parked, engaging, running, hold, parking, fault were all visited.
-    assert_eq!(states, 0b111_1110, "states visited: {states:b}");
+    // parked, engaging, running, hold, parking, fault, stopped were all
+    // visited.
+    assert_eq!(states, 0b1111_1110, "states visited: {states:b}");
 }
 
 #[test]

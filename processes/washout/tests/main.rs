@@ -7,4 +7,5 @@ mod behaviour;
 mod common;
 mod no_alloc;
 mod paper_claims;
+mod rides;
 mod scenarios;

@@ -14,9 +14,11 @@ pub mod input;
 pub mod kinematics;
 pub mod log;
 pub mod plausibility;
+pub mod rider;
 pub mod servo;
 pub mod sim;
 pub mod washout;
+pub mod workspace;
 
 use std::path::Path;
 
@@ -102,6 +104,9 @@ impl Config {
         self.log.validate()?;
         self.plausibility.validate()?;
         self.input.validate()?;
+        self.washout
+            .workspace
+            .validate_against(&self.graph.supervisor)?;
         Ok(())
     }
 
