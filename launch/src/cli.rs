@@ -93,6 +93,8 @@ pub enum NodeCommand {
     Kinematics(hexacue_kinematics::node::NodeArgs),
     /// The servo-drive emulator.
     Servo(hexacue_servo::node::NodeArgs),
+    /// The recorder: every topic into MCAP files (not in the frame path).
+    Recorder(hexacue_recorder::node::NodeArgs),
 }
 
 impl NodeCommand {
@@ -104,6 +106,7 @@ impl NodeCommand {
             NodeCommand::Washout(_) => StageKind::Washout,
             NodeCommand::Kinematics(_) => StageKind::Kinematics,
             NodeCommand::Servo(_) => StageKind::Servo,
+            NodeCommand::Recorder(_) => StageKind::Recorder,
         }
     }
 
@@ -115,6 +118,7 @@ impl NodeCommand {
             NodeCommand::Washout(a) => hexacue_washout::node::run(cfg, &a),
             NodeCommand::Kinematics(a) => hexacue_kinematics::node::run(cfg, &a),
             NodeCommand::Servo(a) => hexacue_servo::node::run(cfg, &a),
+            NodeCommand::Recorder(a) => hexacue_recorder::node::run(cfg, &a),
         }
     }
 

@@ -19,7 +19,9 @@ pub trait Topic: Copy + Default + ZeroCopySend + core::fmt::Debug + 'static {
 }
 
 /// User header carried by every sample.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 #[type_name("hexacue::FrameHeader.v1")]
 #[repr(C)]
 pub struct FrameHeader {
@@ -34,7 +36,9 @@ pub struct FrameHeader {
 }
 
 /// Driver input: what the rider does with the joystick (or a scenario).
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 #[type_name("hexacue::DriverInput.v1")]
 #[repr(C)]
 pub struct DriverInput {
@@ -51,7 +55,9 @@ impl Topic for DriverInput {
 }
 
 /// Vehicle motion at the rider's head, from the bicycle dynamics.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 #[type_name("hexacue::VehicleMotion.v1")]
 #[repr(C)]
 pub struct VehicleMotion {
@@ -74,7 +80,9 @@ impl Topic for VehicleMotion {
 }
 
 /// Platform pose command from the washout.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 #[type_name("hexacue::PlatformCommand.v1")]
 #[repr(C)]
 pub struct PlatformCommand {
@@ -123,7 +131,9 @@ impl From<PlatformCommand> for Pose {
 }
 
 /// Leg command from the kinematics/safety supervisor to the servo drives.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 #[type_name("hexacue::LegCommand.v1")]
 #[repr(C)]
 pub struct LegCommand {
@@ -142,7 +152,9 @@ impl Topic for LegCommand {
 }
 
 /// Feedback from the servo drives.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 #[type_name("hexacue::ServoFeedback.v1")]
 #[repr(C)]
 pub struct ServoFeedback {
@@ -164,10 +176,245 @@ impl Topic for ServoFeedback {
     const SERVICE: &'static str = "servo_feedback";
 }
 
+/// What the washout used in one frame: the fuzzy inputs, the parameters
+/// in force and the felt specific force; published by the washout process
+/// right after each pose command (same sequence number and origin time),
+/// on a polled topic (no notification: nobody in the frame path waits on it).
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
+#[type_name("hexacue::WashoutTuning.v1")]
+#[repr(C)]
+pub struct WashoutTuning {
+    /// Normalised translational margins DL `[x, y, z]` (1 far, 0 at the limit).
+    pub dl: [f64; 3],
+    /// Normalised angular margins AL `[roll, pitch, yaw]`.
+    pub al: [f64; 3],
+    /// Low-frequency specific force LFSF `[x, y, z]`, m/s².
+    pub lfsf_mps2: [f64; 3],
+    /// Translational high-pass cutoff ω_HPFD `[x, y, z]`, rad/s.
+    pub w_hpf_d_rad_s: [f64; 3],
+    /// Tilt low-pass cutoff ω_LPFD `[x, y]`, rad/s.
+    pub w_lpf_d_rad_s: [f64; 2],
+    /// Rotational high-pass cutoff ω_HPFθ `[roll, pitch, yaw]`, rad/s.
+    pub w_hpf_theta_rad_s: [f64; 3],
+    /// Specific-force scale K `[x, y, z]`.
+    pub k: [f64; 3],
+    /// Tilt-rate limit in force, rad/s.
+    pub tilt_rate_limit_rad_s: f64,
+    /// Specific force the rider feels on the platform, platform frame, m/s².
+    pub platform_specific_force_mps2: [f64; 3],
+    /// Washout mode of this frame: 1 fixed, 2 fuzzy.
+    pub mode: u32,
+    /// 1 when the plausibility guard replaced this frame's vehicle motion.
+    pub motion_rejected: u32,
+    /// Live-parameter generation in force (0: the start-up config; +1 per
+    /// accepted `hexacue ctl set` / preset load).
+    pub params_generation: u64,
+}
+
+impl Topic for WashoutTuning {
+    const SERVICE: &'static str = "washout_tuning";
+}
+
+/// Longest text carried by a live-parameter request or answer, bytes
+/// (a whole `[washout]` section with 128 long rules fits).
+pub const PARAM_TEXT_MAX: usize = 32 * 1024;
+
+/// Service-name suffix of the washout's live-parameter service
+/// (request-response: [`ParamRequest`] → [`ParamResponse`]).
+pub const WASHOUT_PARAMS_SERVICE: &str = "washout/params";
+
+/// What a [`ParamRequest`] asks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum ParamOp {
+    /// Return the `[washout]` section in force, as TOML.
+    Get = 1,
+    /// Apply `key=value` lines (config `--set` syntax, keys under
+    /// `washout.`) over the section in force, validate, swap at the next
+    /// frame.
+    Set = 2,
+    /// Replace the whole section by the given `[washout]` TOML (a preset),
+    /// validate, swap at the next frame.
+    Replace = 3,
+}
+
+/// A request on the washout's live-parameter service.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[type_name("hexacue::ParamRequest.v1")]
+#[repr(C)]
+pub struct ParamRequest {
+    /// [`ParamOp`] code.
+    pub op: u32,
+    /// Bytes of `text` in use.
+    pub len: u32,
+    /// UTF-8: the `key=value` lines (Set) or the TOML (Replace).
+    pub text: [u8; PARAM_TEXT_MAX],
+}
+
+impl Default for ParamRequest {
+    fn default() -> Self {
+        ParamRequest {
+            op: 0,
+            len: 0,
+            text: [0; PARAM_TEXT_MAX],
+        }
+    }
+}
+
+/// The washout's answer to a [`ParamRequest`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[type_name("hexacue::ParamResponse.v1")]
+#[repr(C)]
+pub struct ParamResponse {
+    /// 1 accepted (the change is in force from the next frame), 0 refused.
+    pub accepted: u32,
+    /// Bytes of `text` in use.
+    pub len: u32,
+    /// Generation in force after the request.
+    pub generation: u64,
+    /// Sequence number of the last frame computed before the change; the
+    /// change is in force from the next frame on.
+    pub last_seq: u64,
+    /// UTF-8: the `[washout]` section in force as TOML (accepted), or the
+    /// error, worded as for the config file (refused).
+    pub text: [u8; PARAM_TEXT_MAX],
+}
+
+impl Default for ParamResponse {
+    fn default() -> Self {
+        ParamResponse {
+            accepted: 0,
+            len: 0,
+            generation: 0,
+            last_seq: 0,
+            text: [0; PARAM_TEXT_MAX],
+        }
+    }
+}
+
+/// An accepted live-parameter change, published by the washout process on
+/// [`ParamChange::SERVICE`] (polled, history 1) so that recordings show it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[type_name("hexacue::ParamChange.v1")]
+#[repr(C)]
+pub struct ParamChange {
+    /// Generation now in force.
+    pub generation: u64,
+    /// Last frame computed with the previous parameters.
+    pub last_seq: u64,
+    /// [`ParamOp`] code of the request.
+    pub op: u32,
+    /// Bytes of `text` in use.
+    pub len: u32,
+    /// UTF-8: the request's text (the `key=value` lines, or the preset TOML).
+    pub text: [u8; PARAM_TEXT_MAX],
+}
+
+impl Default for ParamChange {
+    fn default() -> Self {
+        ParamChange {
+            generation: 0,
+            last_seq: 0,
+            op: 0,
+            len: 0,
+            text: [0; PARAM_TEXT_MAX],
+        }
+    }
+}
+
+impl Topic for ParamChange {
+    const SERVICE: &'static str = "washout_params";
+}
+
+/// Longest text of a [`GraphEvent`], bytes.
+pub const EVENT_TEXT_MAX: usize = 240;
+
+/// What a [`GraphEvent`] reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum EventKind {
+    /// Free text.
+    Note = 1,
+    /// A fault was injected on purpose (`hexacue run --inject`).
+    Inject = 2,
+    /// The launcher restarted a process.
+    Restart = 3,
+    /// A process exited.
+    Exit = 4,
+}
+
+/// A rare event of the graph (a restart, an injected fault), published on
+/// [`GraphEvent::SERVICE`] (polled) by whoever causes it; recordings show it
+/// and `hexacue report` marks it on its timelines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[type_name("hexacue::GraphEvent.v1")]
+#[repr(C)]
+pub struct GraphEvent {
+    /// [`EventKind`] code.
+    pub kind: u32,
+    /// Bytes of `text` in use.
+    pub len: u32,
+    /// UTF-8 description, e.g. `restarted washout (pid 1234)`.
+    pub text: [u8; EVENT_TEXT_MAX],
+}
+
+impl Default for GraphEvent {
+    fn default() -> Self {
+        GraphEvent {
+            kind: 0,
+            len: 0,
+            text: [0; EVENT_TEXT_MAX],
+        }
+    }
+}
+
+impl Topic for GraphEvent {
+    const SERVICE: &'static str = "events";
+}
+
+/// Copy `s` into `buf` (cut at a character boundary if too long); returns
+/// the bytes used.
+pub fn put_text(buf: &mut [u8], s: &str) -> u32 {
+    let mut n = s.len().min(buf.len());
+    while !s.is_char_boundary(n) {
+        n -= 1;
+    }
+    buf[..n].copy_from_slice(&s.as_bytes()[..n]);
+    buf[n..].fill(0);
+    n as u32
+}
+
+/// The text in the first `len` bytes of `buf` (invalid UTF-8 replaced).
+pub fn get_text(buf: &[u8], len: u32) -> String {
+    let n = (len as usize).min(buf.len());
+    String::from_utf8_lossy(&buf[..n]).into_owned()
+}
+
+impl GraphEvent {
+    /// An event of `kind` with `text`.
+    pub fn new(kind: EventKind, text: &str) -> GraphEvent {
+        let mut e = GraphEvent {
+            kind: kind.code(),
+            ..GraphEvent::default()
+        };
+        e.len = put_text(&mut e.text, text);
+        e
+    }
+
+    /// Its text.
+    pub fn text(&self) -> String {
+        get_text(&self.text, self.len)
+    }
+}
+
 /// Periodic status of one process, published on `<prefix>/status/<name>`
 /// (see [`status_service`]): every few frames, at once on a state change and
 /// on every deadline miss.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 #[type_name("hexacue::ProcessStatus.v2")]
 #[repr(C)]
 pub struct ProcessStatus {
@@ -236,6 +483,8 @@ pub enum StageKind {
     Kinematics = 4,
     /// Servo-drive emulator.
     Servo = 5,
+    /// The recorder (a consumer only, not in the frame path).
+    Recorder = 6,
 }
 
 /// Lifecycle state of a process (the `state` of [`ProcessStatus`]).
@@ -336,7 +585,8 @@ wire_enum_codes!(
     Dynamics = "dynamics",
     Washout = "washout",
     Kinematics = "kinematics",
-    Servo = "servo"
+    Servo = "servo",
+    Recorder = "recorder"
 );
 wire_enum_codes!(
     ProcessState,
@@ -364,6 +614,14 @@ wire_enum_codes!(
     FollowingError = "following-error",
     Estop = "estop",
     EnableTimeout = "enable-timeout"
+);
+wire_enum_codes!(ParamOp, Get = "get", Set = "set", Replace = "replace");
+wire_enum_codes!(
+    EventKind,
+    Note = "note",
+    Inject = "inject",
+    Restart = "restart",
+    Exit = "exit"
 );
 wire_enum_codes!(
     ControlCommand,

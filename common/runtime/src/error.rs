@@ -16,6 +16,7 @@ use iceoryx2::service::builder::request_response::RequestResponseOpenOrCreateErr
 use iceoryx2::service::port_factory::client::ClientCreateError;
 use iceoryx2::service::port_factory::server::ServerCreateError;
 use iceoryx2::service::service_name::ServiceNameError;
+use iceoryx2::service::ServiceListError;
 use iceoryx2_cal::named_concept::NamedConceptRemoveError;
 
 /// An error reported by iceoryx2, by the call that reported it.
@@ -76,6 +77,9 @@ pub enum IoxError {
     /// Sending a request.
     #[error("{0}")]
     RequestSend(#[from] RequestSendError),
+    /// Listing the services of a graph.
+    #[error("{0}")]
+    ServiceList(#[from] ServiceListError),
     /// Removing a graph's management segment.
     #[error("{0}")]
     Remove(#[from] NamedConceptRemoveError),
@@ -115,6 +119,18 @@ pub enum RuntimeError {
     /// The control service did not answer in time.
     #[error("the supervisor did not answer within {timeout_ms} ms")]
     ControlTimeout {
+        /// How long was waited, ms.
+        timeout_ms: u64,
+    },
+    /// No process serves the washout's live-parameter service.
+    #[error("no washout serves the live-parameter service of graph `{prefix}` (is its washout process running with this prefix?)")]
+    NoParamServer {
+        /// The graph prefix.
+        prefix: String,
+    },
+    /// The live-parameter service did not answer in time.
+    #[error("the washout did not answer within {timeout_ms} ms")]
+    ParamTimeout {
         /// How long was waited, ms.
         timeout_ms: u64,
     },

@@ -97,6 +97,30 @@ impl Graph {
         &self.node
     }
 
+    /// Names of the processes that have a status topic on this graph
+    /// (`<prefix>/status/<name>` publish-subscribe services), sorted.
+    pub fn status_topic_names(&self) -> Result<Vec<String>, RuntimeError> {
+        let head = format!("{}/status/", self.prefix);
+        let mut names = Vec::new();
+        ipc::Service::list(&self.config, |details| {
+            let s = &details.static_details;
+            let pubsub = matches!(
+                s.messaging_pattern(),
+                iceoryx2::service::static_config::messaging_pattern::MessagingPattern::PublishSubscribe(_)
+            );
+            if pubsub {
+                if let Some(rest) = s.name().as_str().strip_prefix(&head) {
+                    names.push(rest.to_string());
+                }
+            }
+            CallbackProgression::Continue
+        })
+        .map_err(|e| RuntimeError::setup(format!("list the services of graph {}", self.prefix), e))?;
+        names.sort();
+        names.dedup();
+        Ok(names)
+    }
+
     /// `<prefix>/<suffix>` as a service name.
     pub fn service_name(&self, suffix: &str) -> Result<ServiceName, RuntimeError> {
         let full = format!("{}/{}", self.prefix, suffix);

@@ -13,6 +13,7 @@
 //!   [`FrameClock`](time::FrameClock) (`clock_nanosleep` + `TIMER_ABSTIME`).
 //! - [`status`]: the per-process status topic.
 //! - [`control`]: the supervisor's control service (request-response).
+//! - [`params`]: the washout's live-parameter service (request-response).
 //! - [`cleanup`]: stale resources of dead nodes, the files of a graph.
 //! - [`rt`]: SCHED_FIFO, affinity, mlockall, parent-death signal.
 //! - [`signals`]: SIGINT/SIGTERM through a signalfd.
@@ -36,6 +37,7 @@ pub mod control;
 pub mod deadline;
 pub mod error;
 pub mod graph;
+pub mod params;
 pub mod ports;
 pub mod process;
 pub mod rt;

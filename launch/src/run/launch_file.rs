@@ -128,7 +128,7 @@ pub struct ProcessSection {
     /// Unique name: node name and status topic.
     pub name: String,
     /// A built-in stage (`input`, `dynamics`, `washout`, `kinematics`,
-    /// `servo`), run as `hexacue node <stage>` from the launcher's own
+    /// `servo`, `recorder`), run as `hexacue node <stage>` from the launcher's own
     /// executable. Exactly one of `stage` and `program`.
     #[serde(default)]
     pub stage: Option<String>,
@@ -403,7 +403,7 @@ impl Launch {
                     invalid(
                         format!("process[{i}].stage"),
                         format!("{stage:?}"),
-                        "one of input, dynamics, washout, kinematics, servo",
+                        "one of input, dynamics, washout, kinematics, servo, recorder",
                     )
                 })?),
                 (None, Some(program)) => {
@@ -547,7 +547,14 @@ mod tests {
             .collect();
         assert_eq!(
             names,
-            ["servo", "kinematics", "washout", "dynamics", "input"]
+            [
+                "recorder",
+                "servo",
+                "kinematics",
+                "washout",
+                "dynamics",
+                "input"
+            ]
         );
         assert_eq!(l.graph.prefix, "hexacue");
         assert!(l

@@ -65,6 +65,52 @@ pub struct RunArgs {
     /// No live status line.
     #[arg(long)]
     pub quiet: bool,
+    /// Record the run into DIR (the recorder's files go straight into it;
+    /// default: runs/<UTC date-time>). Applies to every `stage = "recorder"`
+    /// process of the launch file.
+    #[arg(long, value_name = "DIR", conflicts_with = "no_record")]
+    pub record: Option<PathBuf>,
+    /// Leave the recorder processes of the launch file out.
+    #[arg(long)]
+    pub no_record: bool,
+}
+
+/// Apply `--record`/`--no-record` to the recorder processes of `launch`;
+/// returns the run directory when something records.
+pub fn apply_record(launch: &mut Launch, args: &RunArgs) -> Option<PathBuf> {
+    let is_recorder =
+        |p: &launch_file::ProcessSpec| p.exe == Executable::Stage(StageKind::Recorder);
+    if args.no_record {
+        let gone: Vec<String> = launch
+            .processes
+            .iter()
+            .filter(|p| is_recorder(p))
+            .map(|p| p.section.name.clone())
+            .collect();
+        launch.processes.retain(|p| !is_recorder(p));
+        for p in &mut launch.processes {
+            p.section.start_after.retain(|a| !gone.contains(a));
+        }
+        return None;
+    }
+    let dir = args
+        .record
+        .clone()
+        .unwrap_or_else(hexacue_recorder::node::default_run_dir);
+    let mut any = false;
+    for p in launch.processes.iter_mut().filter(|p| is_recorder(p)) {
+        any = true;
+        if !p
+            .section
+            .args
+            .iter()
+            .any(|a| a == "--dir" || a.starts_with("--dir="))
+        {
+            p.section.args.push("--dir".into());
+            p.section.args.push(dir.display().to_string());
+        }
+    }
+    any.then_some(dir)
 }
 
 const POLL: Duration = Duration::from_millis(20);
@@ -72,7 +118,8 @@ const POLL: Duration = Duration::from_millis(20);
 /// Run `hexacue run`; `config` is the global `--config`/`--set`, passed to
 /// every process. Returns the exit code.
 pub fn run_command(args: RunArgs, config: &GlobalArgs) -> Result<i32> {
-    let launch = Launch::load(args.launch_file.as_deref())?;
+    let mut launch = Launch::load(args.launch_file.as_deref())?;
+    let record_dir = apply_record(&mut launch, &args);
     let prefix = args
         .prefix
         .clone()
@@ -137,6 +184,9 @@ pub fn run_command(args: RunArgs, config: &GlobalArgs) -> Result<i32> {
         launch.origin,
         names.join(" → ")
     );
+    if let Some(dir) = &record_dir {
+        eprintln!("hexacue: recording to {}", dir.display());
+    }
 
     let started = start_all(
         &mut procs,
@@ -328,11 +378,13 @@ fn watch(
         for (i, m) in procs.iter_mut().enumerate() {
             if let Some(st) = m.reap() {
                 line.clear();
-                eprintln!(
-                    "hexacue: process `{}` exited ({})",
+                let what = format!(
+                    "process `{}` exited ({})",
                     m.name(),
                     children::describe_exit(&st)
                 );
+                eprintln!("hexacue: {what}");
+                monitor.event(hexacue_common::wire::EventKind::Exit, &what);
                 if let Err(e) = cleanup_dead_nodes(prefix) {
                     tracing::warn!(error = %e, "cleanup after a death failed");
                 }
@@ -353,12 +405,14 @@ fn watch(
             let _ = cleanup_dead_nodes(prefix);
             m.spawn(common, warn)?;
             line.clear();
-            eprintln!(
-                "hexacue: restarted `{}` (restart {}, pid {})",
+            let what = format!(
+                "restarted `{}` (restart {}, pid {})",
                 m.name(),
                 w.restarts(i),
                 m.pid().unwrap_or(0)
             );
+            eprintln!("hexacue: {what}");
+            monitor.event(hexacue_common::wire::EventKind::Restart, &what);
         }
         if let Some(end) = step.end {
             line.clear();

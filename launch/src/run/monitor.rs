@@ -9,12 +9,12 @@ use std::time::Duration;
 
 use anyhow::Result;
 use hexacue_common::wire::{
-    status_service, ControlCommand, ControlResponse, DriverInput, ProcessStatus, ServoFeedback,
-    StageKind, SupervisorState, Topic,
+    status_service, ControlCommand, ControlResponse, DriverInput, EventKind, GraphEvent,
+    ProcessStatus, ServoFeedback, StageKind, SupervisorState, Topic,
 };
 use hexacue_runtime::control::ControlClient;
 use hexacue_runtime::graph::Graph;
-use hexacue_runtime::ports::{FrameSubscriber, MONITOR_BUFFER};
+use hexacue_runtime::ports::{FramePublisher, FrameSubscriber, MONITOR_BUFFER};
 use hexacue_runtime::time::monotonic_ns;
 
 /// One supervisor transition.
@@ -55,6 +55,7 @@ pub struct Monitor {
     pub transitions: Vec<Transition>,
     supervisor: Option<u32>,
     control: ControlClient,
+    events: FramePublisher<GraphEvent>,
     start_ns: u64,
 }
 
@@ -82,7 +83,9 @@ impl Monitor {
         let input =
             FrameSubscriber::create_named(&graph, DriverInput::SERVICE, 0, MONITOR_BUFFER, None)?;
         let control = ControlClient::create(&graph)?;
+        let events = FramePublisher::create_named(&graph, GraphEvent::SERVICE, 1, None)?;
         Ok(Monitor {
+            events,
             input,
             graph,
             watched,
@@ -174,6 +177,15 @@ impl Monitor {
     /// Send a control command.
     pub fn control(&self, cmd: ControlCommand, timeout: Duration) -> Result<ControlResponse> {
         Ok(self.control.request(cmd, timeout)?)
+    }
+
+    /// Publish a graph event (a restart, an exit) on the `events` topic,
+    /// which recordings keep and `hexacue report` marks.
+    pub fn event(&mut self, kind: EventKind, text: &str) {
+        let seq = self.events.sent() + 1;
+        if let Err(e) = self.events.publish(seq, 0, GraphEvent::new(kind, text)) {
+            tracing::warn!(error = %e, "cannot publish a graph event");
+        }
     }
 
     /// Seconds since start.

@@ -137,6 +137,8 @@ pub fn upstream_topic(stage: u32) -> Option<&'static str> {
         StageKind::Washout => Some(VehicleMotion::SERVICE),
         StageKind::Kinematics => Some(PlatformCommand::SERVICE),
         StageKind::Servo => Some(LegCommand::SERVICE),
+        // Not a link of the chain: its gaps are its own `frames_lost`.
+        StageKind::Recorder => None,
     }
 }
 

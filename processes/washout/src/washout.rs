@@ -155,6 +155,22 @@ impl Washout {
         self.mode
     }
 
+    /// Carry on from `previous` (a washout of the same platform and frame
+    /// period, e.g. before a live parameter change): every filter state,
+    /// the tilt, the pose and its margins are taken over, the parameters are
+    /// this washout's. The states are the physical outputs (positions,
+    /// velocities, angles) and each frame is discretized at the parameters
+    /// of that frame, so the pose continues without a jump (bumpless).
+    pub fn continue_from(&mut self, previous: &Washout) {
+        self.trans = previous.trans;
+        self.tilt_lpf = previous.tilt_lpf;
+        self.tilt = previous.tilt;
+        self.rot = previous.rot;
+        self.lfsf_lpf = previous.lfsf_lpf;
+        self.pose = previous.pose;
+        self.pose_margins = previous.pose_margins;
+    }
+
     /// Back to neutral with every filter at rest.
     pub fn reset(&mut self) {
         self.trans = Default::default();

@@ -278,3 +278,50 @@ proptest! {
         }
     }
 }
+
+/// A live parameter change (`hexacue ctl set`) builds a new washout and
+/// carries the states over: with the same parameters the ride goes on bit
+/// for bit, and a mode switch mid-ride moves the pose no more in the
+/// switching frame than the ride itself moves it per frame (bumpless).
+#[test]
+fn continue_from_carries_the_states_over_bumplessly() {
+    let input = |k: usize| {
+        let t = k as f64 * DT;
+        (
+            [1.5 * (0.7 * t).sin(), 0.8 * (0.4 * t).cos(), G],
+            [0.05 * (0.3 * t).sin(), 0.0, 0.1],
+        )
+    };
+    let mut reference = washout(WashoutMode::Fuzzy);
+    let mut before = [0.0; 6];
+    for k in 0..400 {
+        let (f, w) = input(k);
+        before = reference.step(&f, &w).pose.to_array();
+    }
+    let mut same = washout(WashoutMode::Fuzzy);
+    same.continue_from(&reference);
+    let mut fixed = washout(WashoutMode::Fixed);
+    fixed.continue_from(&reference);
+    let (mut ride_step, mut switch_step): (f64, f64) = (0.0, 0.0);
+    let (mut prev_ref, mut prev_fixed) = (before, before);
+    for k in 400..600 {
+        let (f, w) = input(k);
+        let r = reference.step(&f, &w);
+        assert_eq!(r.pose, same.step(&f, &w).pose, "frame {k}: same parameters");
+        let x = fixed.step(&f, &w).pose.to_array();
+        let ra = r.pose.to_array();
+        for i in 0..6 {
+            ride_step = ride_step.max((ra[i] - prev_ref[i]).abs());
+            if k == 400 {
+                switch_step = switch_step.max((x[i] - prev_fixed[i]).abs());
+            }
+        }
+        prev_ref = ra;
+        prev_fixed = x;
+    }
+    assert!(ride_step > 0.0);
+    assert!(
+        switch_step <= 2.0 * ride_step,
+        "the switch moved the pose by {switch_step}, the ride by at most {ride_step} per frame"
+    );
+}

@@ -82,6 +82,81 @@ impl Config {
         Self::from_tree(tree)
     }
 
+    /// This config with `sets` applied in order (the `--set key=value`
+    /// syntax), deserialized and validated again: the same errors as
+    /// [`Config::load`], naming the key, the value and what is allowed.
+    pub fn with_sets(&self, sets: &[String]) -> Result<Config, ConfigError> {
+        let mut tree = self.tree()?;
+        for set in sets {
+            apply_set(&mut tree, set)?;
+        }
+        Self::from_tree(tree)
+    }
+
+    /// This config with its section `section` replaced by the one in the
+    /// TOML document `text` (which may hold only that section), merged over
+    /// that section's built-in default; validated as [`Config::load`]
+    /// validates. `origin` names the text in errors (a preset file).
+    pub fn with_section(
+        &self,
+        section: &str,
+        text: &str,
+        origin: &str,
+    ) -> Result<Config, ConfigError> {
+        let mut user: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| ConfigError::Syntax {
+                    origin: origin.to_string(),
+                    message: e.to_string(),
+                })?;
+        if let Some(other) = user.keys().find(|k| k.as_str() != section) {
+            return Err(ConfigError::Schema {
+                key: other.clone(),
+                message: format!("only a [{section}] section is allowed here"),
+            });
+        }
+        let mut tree = self.tree()?;
+        let default_section = Self::default_tree()?
+            .remove(section)
+            .unwrap_or_else(|| toml::Value::Table(toml::Table::new()));
+        let merged = match (default_section, user.remove(section)) {
+            (toml::Value::Table(mut d), Some(toml::Value::Table(u))) => {
+                merge(&mut d, u);
+                toml::Value::Table(d)
+            }
+            (d, None) => d,
+            (_, Some(v)) => {
+                return Err(ConfigError::Schema {
+                    key: section.to_string(),
+                    message: format!("{v} is not a section"),
+                })
+            }
+        };
+        tree.insert(section.to_string(), merged);
+        Self::from_tree(tree)
+    }
+
+    /// One section as a TOML document (`[section]` and its sub-tables), as
+    /// `hexacue ctl get` prints it and presets store it.
+    pub fn section_toml(&self, section: &str) -> Result<String, ConfigError> {
+        let mut tree = self.tree()?;
+        let mut one = toml::Table::new();
+        if let Some(v) = tree.remove(section) {
+            one.insert(section.to_string(), v);
+        }
+        toml::to_string_pretty(&one).map_err(|e| ConfigError::Schema {
+            key: section.to_string(),
+            message: format!("does not serialize: {e}"),
+        })
+    }
+
+    fn tree(&self) -> Result<toml::Table, ConfigError> {
+        toml::Table::try_from(self).map_err(|e| ConfigError::Schema {
+            key: String::new(),
+            message: format!("config does not serialize: {e}"),
+        })
+    }
+
     /// The effective config as TOML (what `hexacue config dump` prints).
     pub fn to_toml_string(&self) -> String {
         // Serializing plain data structs to TOML cannot fail.
@@ -252,6 +327,47 @@ mod tests {
             msg.contains("kinematics.leg_min_m") && msg.contains("true"),
             "{msg}"
         );
+    }
+
+    #[test]
+    fn with_sets_and_with_section_validate_like_load() {
+        let cfg = Config::default();
+        let fixed = cfg
+            .with_sets(&["washout.mode=fixed".into()])
+            .expect("valid set");
+        assert_eq!(fixed.washout.mode, washout::WashoutMode::Fixed);
+        let err = cfg
+            .with_sets(&["washout.tilt.rate_limit_deg_s=0.0".into()])
+            .expect_err("out of range");
+        assert!(
+            err.to_string().contains("washout.tilt.rate_limit_deg_s"),
+            "{err}"
+        );
+        let err = cfg
+            .with_sets(&["washout.bogus=1".into()])
+            .expect_err("unknown key");
+        assert!(err.to_string().contains("bogus"), "{err}");
+        let text = fixed.section_toml("washout").expect("section");
+        assert!(text.starts_with("[washout]"), "{text}");
+        let back = cfg
+            .with_section("washout", &text, "p.toml")
+            .expect("round trip");
+        assert_eq!(back, fixed);
+        // A partial section is merged over the default section, not over
+        // the one in force.
+        let partial = fixed
+            .with_section(
+                "washout",
+                "[washout.tilt]\nrate_limit_deg_s = 2.5\n",
+                "p.toml",
+            )
+            .expect("partial");
+        assert_eq!(partial.washout.mode, washout::WashoutMode::Fuzzy);
+        assert_eq!(partial.washout.tilt.rate_limit_deg_s, 2.5);
+        let err = cfg
+            .with_section("washout", "[graph]\nstatus_every_frames = 2\n", "p.toml")
+            .expect_err("other section");
+        assert!(err.to_string().contains("only a [washout]"), "{err}");
     }
 
     #[test]
