@@ -29,29 +29,29 @@ use hexacue_runtime::time::monotonic_ns;
 
 static SERIAL: Mutex<()> = Mutex::new(());
 
-fn serial() -> std::sync::MutexGuard<'static, ()> {
+pub(crate) fn serial() -> std::sync::MutexGuard<'static, ()> {
     SERIAL.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-fn prefix(tag: &str) -> String {
+pub(crate) fn prefix(tag: &str) -> String {
     format!("g{}{}", std::process::id(), tag)
 }
 
-fn hexacue() -> Command {
+pub(crate) fn hexacue() -> Command {
     Command::new(env!("CARGO_BIN_EXE_hexacue"))
 }
 
 /// Kills the child (and so, by the parent-death signal, its children) when
 /// the test ends early.
-struct Watchdog(Option<Child>);
+pub(crate) struct Watchdog(pub(crate) Option<Child>);
 
 impl Watchdog {
-    fn child(&mut self) -> &mut Child {
+    pub(crate) fn child(&mut self) -> &mut Child {
         self.0.as_mut().expect("child")
     }
 
     /// Wait for exit up to `limit`; kill and fail past it.
-    fn wait(&mut self, limit: Duration) -> std::process::ExitStatus {
+    pub(crate) fn wait(&mut self, limit: Duration) -> std::process::ExitStatus {
         let end = Instant::now() + limit;
         loop {
             if let Some(st) = self.child().try_wait().expect("try_wait") {
@@ -66,7 +66,7 @@ impl Watchdog {
         }
     }
 
-    fn stderr(&mut self) -> String {
+    pub(crate) fn stderr(&mut self) -> String {
         let mut s = String::new();
         if let Some(mut e) = self.child().stderr.take() {
             let _ = e.read_to_string(&mut s);
@@ -110,6 +110,8 @@ fn the_default_graph_runs_end_to_end_within_limits() {
     let _serial = serial();
     let p = prefix("run");
     let json = summary_path(&p);
+    let runs = hexacue_test_support::TempDir::new("rec");
+    let run_dir = runs.path().join("run");
     let cfg = Config::default();
     // The observer joins first, so it sees every frame from the first one.
     let g = Graph::join(&p, "observer").expect("observer node");
@@ -138,8 +140,10 @@ fn the_default_graph_runs_end_to_end_within_limits() {
                 "--duration",
                 "8",
                 "--quiet",
-                "--summary-json",
+                "--record",
             ])
+            .arg(&run_dir)
+            .arg("--summary-json")
             .arg(&json)
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
@@ -154,16 +158,16 @@ fn the_default_graph_runs_end_to_end_within_limits() {
         assert!(Instant::now() < end, "hexacue run did not finish in 90 s");
         legs.drain(|f| leg_frames.push(f)).expect("legs");
         poses.drain(|f| pose_frames.push(f)).expect("poses");
-        // Until all five have named themselves (the last one spawned
+        // Until all six have named themselves (the last one spawned
         // may still be starting).
-        let complete = names.len() == 5 && names.iter().all(|n| n != "hexacue");
+        let complete = names.len() == 6 && names.iter().all(|n| n != "hexacue");
         if !complete && !leg_frames.is_empty() {
             names = child_comms(launcher.child().id());
             names.sort();
         }
         std::thread::sleep(Duration::from_millis(10));
     }
-    // The five processes ran under their names (one binary, PR_SET_NAME;
+    // The six processes ran under their names (one binary, PR_SET_NAME;
     // the kernel keeps 15 bytes).
     assert_eq!(
         names,
@@ -171,6 +175,7 @@ fn the_default_graph_runs_end_to_end_within_limits() {
             "hexacue-dynamic",
             "hexacue-input",
             "hexacue-kinemat",
+            "hexacue-recorde",
             "hexacue-servo",
             "hexacue-washout"
         ],
@@ -296,6 +301,100 @@ fn the_default_graph_runs_end_to_end_within_limits() {
         compared += 1;
     }
     assert!(compared >= 1, "no contiguous frames from seq 0");
+    // The recording reads back with a reader written from the MCAP spec:
+    // one cleanly closed file; per channel as many messages as the
+    // observer saw samples (both subscribed before the first frame, both
+    // drained after the last), as many input frames as the input reader
+    // says it published in its last status (the launcher stops counting a
+    // frame or two before the input reader stops), no sequence gap, a
+    // status channel per process.
+    let files = crate::mcap_spec::read_dir(&run_dir);
+    assert_eq!(files.len(), 1, "one file per recorder start: {files:?}");
+    let rec = &files[0].1;
+    assert!(rec.footer && rec.trailing == 0, "closed cleanly");
+    assert!(
+        rec.chunks >= 8,
+        "a chunk at least every 500 ms: {}",
+        rec.chunks
+    );
+    let count = |t: &str| rec.messages.get(t).map_or(0, Vec::len);
+    assert_eq!(count("leg_command"), leg_frames.len(), "leg_command");
+    assert_eq!(
+        count("platform_command"),
+        pose_frames.len(),
+        "platform_command"
+    );
+    let last_input_status: serde_json::Value =
+        serde_json::from_slice(&rec.messages["status/input"].last().expect("input status").2)
+            .expect("json");
+    assert_eq!(last_input_status["state_name"], "stopping");
+    assert_eq!(
+        Some(count("driver_input") as u64),
+        last_input_status["frames_out"].as_u64(),
+        "driver_input"
+    );
+    assert!(count("driver_input") as u64 >= input);
+    assert_eq!(count("washout_tuning"), pose_frames.len(), "washout_tuning");
+    for t in ["vehicle_motion", "servo_feedback"] {
+        assert!(count(t) as u64 >= input, "{t}: {}", count(t));
+    }
+    for n in [
+        "recorder",
+        "servo",
+        "kinematics",
+        "washout",
+        "dynamics",
+        "input",
+    ] {
+        assert!(count(&format!("status/{n}")) >= 10, "status/{n}");
+    }
+    let seqs = |t: &str| -> Vec<u64> {
+        rec.messages[t]
+            .iter()
+            .map(|(_, _, d)| {
+                serde_json::from_slice::<serde_json::Value>(d).expect("json")["seq"]
+                    .as_u64()
+                    .expect("seq")
+            })
+            .collect()
+    };
+    for t in [
+        "driver_input",
+        "vehicle_motion",
+        "platform_command",
+        "washout_tuning",
+    ] {
+        let s = seqs(t);
+        assert!(
+            s.windows(2).all(|w| w[1] == w[0] + 1),
+            "{t}: a sequence gap"
+        );
+    }
+    // The recorder's own gap count agrees, and so does the mcap crate.
+    let recording = hexacue_recorder::read::Recording::open(&run_dir).expect("recording");
+    assert!(recording.truncated.is_empty(), "{:?}", recording.truncated);
+    assert!(
+        recording.gaps().iter().all(|(_, g)| *g == 0),
+        "{:?}",
+        recording.gaps()
+    );
+    assert_eq!(recording.messages("leg_command").len(), leg_frames.len());
+    let stats = &recording.metadata["hexacue.recorder"];
+    assert!(stats["driver_input"].contains("\"gaps\":0"), "{stats:?}");
+    assert!(recording.metadata["hexacue.config"]["toml"].contains("[washout]"));
+    let recorder = summary["processes"]
+        .as_array()
+        .expect("processes")
+        .iter()
+        .find(|p| p["name"] == "recorder")
+        .expect("recorder in the summary")
+        .clone();
+    assert_eq!(
+        recorder["exits"],
+        serde_json::json!(["exit 0"]),
+        "{recorder:#}"
+    );
+
     assert!(cleanup_dead_nodes(&p).expect("census").alive == 0);
     let _ = remove_unused_domain(&p);
 }
@@ -321,7 +420,12 @@ fn transitions(ctl: &str) -> Option<u64> {
 }
 
 /// Wait until `ctl status` satisfies `ok`, while the launcher runs.
-fn wait_ctl(p: &str, launcher: &mut Watchdog, what: &str, ok: impl Fn(&str) -> bool) -> String {
+pub(crate) fn wait_ctl(
+    p: &str,
+    launcher: &mut Watchdog,
+    what: &str,
+    ok: impl Fn(&str) -> bool,
+) -> String {
     let end = Instant::now() + Duration::from_secs(60);
     loop {
         let text = ctl_status(p);
@@ -387,7 +491,14 @@ fn a_killed_stage_is_restarted_and_sigint_parks_then_stops_cleanly() {
     let json = summary_path(&p);
     let mut launcher = Watchdog(Some(
         hexacue()
-            .args(["run", "--prefix", &p, "--quiet", "--summary-json"])
+            .args([
+                "run",
+                "--prefix",
+                &p,
+                "--quiet",
+                "--no-record",
+                "--summary-json",
+            ])
             .arg(&json)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())

@@ -6,4 +6,6 @@ mod chain;
 mod cli;
 mod graph;
 mod launcher;
+mod mcap_spec;
+mod recorder;
 mod sim;

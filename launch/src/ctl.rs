@@ -273,8 +273,7 @@ fn params_command(graph: &Graph, cmd: &CtlCommand, timeout: Duration) -> Result<
             let path = preset_path(dir, name)?;
             let r = ask(ParamOp::Get, "")?;
             let text = get_text(&r.text, r.len);
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("creating {}", dir.display()))?;
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
             let body = format!(
                 "# hexacue washout preset `{name}` (hexacue ctl preset load {name}; also a --config file)\n{text}"
             );
@@ -288,8 +287,11 @@ fn params_command(graph: &Graph, cmd: &CtlCommand, timeout: Duration) -> Result<
                 .with_context(|| format!("reading preset {}", path.display()))
                 .map_err(|e| UsageError(format!("{e:#}")))?;
             // Checked here first, so the error names the file.
-            hexacue_common::config::Config::default()
-                .with_section("washout", &text, &path.display().to_string())?;
+            hexacue_common::config::Config::default().with_section(
+                "washout",
+                &text,
+                &path.display().to_string(),
+            )?;
             let r = ask(ParamOp::Replace, &text)?;
             if r.accepted != 1 {
                 return Err(refused(&r));
@@ -390,8 +392,12 @@ mod tests {
     fn set_takes_pairs_or_key_equals_value() {
         let a = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
         assert_eq!(
-            set_lines(&a(&["washout.mode", "fixed", "washout.tilt.rate_limit_deg_s=2.5"]))
-                .expect("ok"),
+            set_lines(&a(&[
+                "washout.mode",
+                "fixed",
+                "washout.tilt.rate_limit_deg_s=2.5"
+            ]))
+            .expect("ok"),
             ["washout.mode=fixed", "washout.tilt.rate_limit_deg_s=2.5"]
         );
         assert!(set_lines(&a(&["washout.mode"])).is_err());
@@ -404,7 +410,9 @@ mod tests {
             select(doc, "washout.tilt.rate_limit_deg_s").expect("key"),
             "washout.tilt.rate_limit_deg_s = 3.0\n"
         );
-        assert!(select(doc, "washout.tilt").expect("table").contains("[washout.tilt]"));
+        assert!(select(doc, "washout.tilt")
+            .expect("table")
+            .contains("[washout.tilt]"));
         assert!(select(doc, "washout.nope").is_err());
         assert!(preset_path(Path::new("p"), "a/b").is_err());
         assert_eq!(
