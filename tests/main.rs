@@ -1,9 +1,12 @@
 //! The stack's integration tests, one binary: the CLI (`cli`), the offline
-//! simulator and its chain (`sim`, `chain`), the launcher with fault
-//! programs (`launcher`), the process graph (`graph`).
+//! simulator and its chain (`sim`, `chain`), the cue-quality table
+//! (`cue`), the launcher with fault programs (`launcher`), the process
+//! graph (`graph`), the recorder and live parameters (`recorder`, with the
+//! spec-only MCAP reader `mcap_spec`).
 
 mod chain;
 mod cli;
+mod cue;
 mod graph;
 mod launcher;
 mod mcap_spec;

@@ -8,6 +8,7 @@
 pub mod chain;
 pub mod cli;
 pub mod ctl;
+pub mod cue;
 pub mod exit;
 pub mod geometry_cmd;
 pub mod run;

@@ -2,6 +2,7 @@
 
 pub mod csv_out;
 pub mod summary;
+pub mod sweep;
 
 use std::fs::File;
 use std::io::BufWriter;
@@ -58,6 +59,19 @@ pub struct SimArgs {
     /// `builtin:sine`/`step` amplitude, m/s² (overrides `sim.*.amplitude_mps2`).
     #[arg(long, value_name = "MPS2")]
     pub amplitude: Option<f64>,
+    /// Frequency sweep (the paper's Fig. 13): `builtin:sine` at each
+    /// `--frequencies` value in both washout modes (or the `--washout`
+    /// one); prints amplitude ratio and phase lead, `--out` writes them as
+    /// CSV.
+    #[arg(long)]
+    pub sweep: bool,
+    /// Frequencies of `--sweep`, Hz, comma-separated.
+    #[arg(long, value_delimiter = ',', value_name = "HZ,..")]
+    pub frequencies: Vec<f64>,
+    /// Score every built-in scenario in both washout modes and print the
+    /// cue-quality table (docs/cueing.md).
+    #[arg(long)]
+    pub cue_table: bool,
 }
 
 impl SimArgs {
@@ -107,6 +121,14 @@ impl SimArgs {
 
 /// Run the simulator and print its summary.
 pub fn run(cfg: &Config, args: &SimArgs) -> Result<i32> {
+    if args.cue_table {
+        let rows = crate::cue::builtin_rows(cfg)?;
+        print!("{}", crate::cue::markdown(&rows));
+        return Ok(0);
+    }
+    if args.sweep {
+        return run_sweep(cfg, args);
+    }
     let scenario = Scenario::parse(&args.scenario, cfg)?;
     let duration = match args.duration {
         Some(d) if !(d.is_finite() && d > 0.0) => {
@@ -132,12 +154,14 @@ pub fn run(cfg: &Config, args: &SimArgs) -> Result<i32> {
         None => None,
     };
     let started = Instant::now();
+    let mut records = Vec::with_capacity(frames as usize);
     for _ in 0..frames {
         let r = chain.step();
         summary.add(&r);
         if let Some(w) = csv.as_mut() {
             w.row(&r).context("writing the CSV")?;
         }
+        records.push(r);
     }
     if let Some(w) = csv {
         w.finish().context("writing the CSV")?;
@@ -147,6 +171,8 @@ pub fn run(cfg: &Config, args: &SimArgs) -> Result<i32> {
     let mode = format!("{:?}", cfg.washout.mode).to_lowercase();
     println!("scenario: {} (washout {mode})", chain.scenario().name());
     print!("{}", summary.report());
+    let scores = crate::cue::scores_of(&crate::cue::table_of(&records), cfg)?;
+    print!("{}", crate::cue::describe(&scores));
     let simulated = frames as f64 * FRAME_PERIOD_S;
     println!(
         "wall time: {:.3} s ({:.0}× real time)",
@@ -157,5 +183,48 @@ pub fn run(cfg: &Config, args: &SimArgs) -> Result<i32> {
             f64::INFINITY
         }
     );
+    Ok(0)
+}
+
+fn run_sweep(cfg: &Config, args: &SimArgs) -> Result<i32> {
+    let freqs: Vec<f64> = if args.frequencies.is_empty() {
+        sweep::DEFAULT_FREQUENCIES.to_vec()
+    } else {
+        args.frequencies.clone()
+    };
+    if let Some(bad) = freqs
+        .iter()
+        .find(|f| !(f.is_finite() && **f > 0.0 && **f <= 10.0))
+    {
+        return Err(UsageError(format!("--frequencies: {bad} Hz is not in (0, 10]")).into());
+    }
+    let modes: Vec<bool> = match args.washout {
+        Some(WashoutMode::Fixed) => vec![false],
+        Some(WashoutMode::Fuzzy) => vec![true],
+        None => vec![false, true],
+    };
+    let points = sweep::sweep(cfg, &freqs, &modes)?;
+    println!(
+        "frequency sweep of builtin:sine ({} m/s² on {}): platform cue vs input",
+        cfg.sim.sine.amplitude_mps2, cfg.sim.sine.axis
+    );
+    println!(
+        "{:>8}  {:<5}  {:>9}  {:>10}  {:>11}",
+        "f (Hz)", "mode", "ratio", "lead (deg)", "min gap (mm)"
+    );
+    for p in &points {
+        println!(
+            "{:>8.3}  {:<5}  {:>9.3}  {:>10.1}  {:>11.1}",
+            p.frequency_hz,
+            if p.fuzzy { "fuzzy" } else { "fixed" },
+            p.amplitude_ratio,
+            p.phase_lead_deg,
+            1000.0 * p.min_leg_gap_m
+        );
+    }
+    if let Some(path) = &args.out {
+        std::fs::write(path, sweep::csv(&points))
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
     Ok(0)
 }

@@ -224,9 +224,13 @@ impl Default for FuzzyConfig {
             // 10 % left; denser near the limit, where the tuning matters.
             dl_centres: [1.0, 0.75, 0.5, 0.3, 0.1],
             al_centres: [1.0, 0.75, 0.5, 0.3, 0.1],
-            // 0 … 3 m/s²: a bicycle's hard braking is ≈ 3 m/s²; the tilt
-            // ceiling of the paper is 0.5 g.
-            lfsf_centres_mps2: [0.0, 0.5, 1.0, 2.0, 3.0],
+            // Chosen from the cue-quality scores (docs/cueing.md): a
+            // bicycle's steady turn (≈ 2.3 m/s² on figure6) sits between M
+            // and B, hard braking (≈ 3 m/s², the Fig. 14 step) at B, the
+            // paper's tilt ceiling 0.5 g above VB. (Was 0, 0.5, 1, 2, 3:
+            // every turn then counted as VB and got the smallest K, which
+            // cost the ride more perceived error than the faster tilt won.)
+            lfsf_centres_mps2: [0.0, 1.5, 2.5, 3.0, 4.0],
             outputs: FuzzyOutputs {
                 // Far from the limit down to 0.3× the fixed ω_n (4 rad/s),
                 // near it up to 2×; M (fraction 0.3) ≈ 3.2 rad/s, just
@@ -256,11 +260,13 @@ impl Default for FuzzyConfig {
                     max: [0.7, 0.7, 0.7],
                     set_fractions: EVEN,
                 },
-                // Within the paper's 1–5 deg/s (§4, §5.2): VS 2 deg/s (the
-                // roll/pitch rate perception threshold) for a small LFSF,
-                // M the fixed 3 deg/s, VB the paper's 5 deg/s ceiling.
+                // Within the paper's 1–5 deg/s (§4, §5.2): VS the fixed
+                // 3 deg/s for a small LFSF, so the tilt never returns slower
+                // than the classical filter's (the paper's "returns
+                // faster"); VB the paper's 5 deg/s ceiling. (Was 2 … 5: the
+                // 2 deg/s return lost the step claim and the scores.)
                 tilt_rate_limit_deg_s: Range1 {
-                    min: 2.0,
+                    min: 3.0,
                     max: 5.0,
                     set_fractions: [0.0, 0.2, 1.0 / 3.0, 2.0 / 3.0, 1.0],
                 },
