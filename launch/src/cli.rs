@@ -65,8 +65,16 @@ pub enum Command {
     /// Run the process graph from a launch file (default: the built-in
     /// launch/default.toml on the figure6 ride).
     Run(crate::run::RunArgs),
-    /// Talk to a running graph's supervisor: engage, park, estop, reset, status.
+    /// The control panel of a running graph: engage, park, estop, reset,
+    /// status; live washout parameters (set, get) and presets.
     Ctl(crate::ctl::CtlArgs),
+    /// A recording as CSV (the `hexacue sim --out` columns per frame).
+    Export(crate::export::ExportArgs),
+    /// Plots (PNG, SVG) and an index.html of a recording or a sim CSV,
+    /// with the paper's figures and the cue-quality scores.
+    Report(crate::report::ReportArgs),
+    /// Live monitor of a running graph (terminal UI).
+    Top(crate::top::TopArgs),
     /// Run one process of the graph (what `hexacue run` starts; for
     /// launch/manual.sh and debugging).
     #[command(subcommand, hide = true)]
@@ -190,6 +198,9 @@ fn dispatch(cli: Cli) -> Result<i32> {
         Command::Sim(args) => sim::run(&cfg, &args),
         Command::Run(args) => crate::run::run_command(args, &global),
         Command::Ctl(args) => crate::ctl::ctl_command(args),
+        Command::Export(args) => crate::export::export_command(&args),
+        Command::Report(args) => crate::report::report_command(&args),
+        Command::Top(args) => crate::top::top_command(&args),
         Command::Node(node) => node.run(cfg).map(|()| exit::OK),
     }
 }

@@ -1,0 +1,263 @@
+//! `hexacue export RUN --csv DIR`: a recording as CSV.
+//!
+//! - `DIR/frames.csv`: one row per input frame (per sequence number of
+//!   `driver_input`), with exactly the columns of `hexacue sim --out`
+//!   (docs/sim.md), servo columns included, so the same tools (and
+//!   `hexacue report`) read both. Each topic contributes its first sample
+//!   of that frame (fresh: origin time set); a frame a topic never carried
+//!   reads `NaN` there. Derived as in the simulator: `leg1_m` … `leg6_m`
+//!   are the inverse kinematics of the recorded pose command, `act_*` the
+//!   forward kinematics of the actual legs, `state1` … `state6` the CiA 402
+//!   state of the statusword. `t_s` is the frame number × 20 ms.
+//! - `DIR/status.csv`: every status sample of every process
+//!   (`t_s` since the first frame, `process`, then the status fields).
+//! - `DIR/events.csv`: graph events and live-parameter changes.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use hexacue_analysis::table::Table;
+use hexacue_common::config::Config;
+use hexacue_common::constants::FRAME_PERIOD_S;
+use hexacue_common::wire::{
+    DriverInput, LegCommand, PlatformCommand, ServoFeedback, VehicleMotion, WashoutTuning,
+};
+use hexacue_common::Pose;
+use hexacue_kinematics::StewartPlatform;
+use hexacue_recorder::read::Recording;
+use hexacue_servo::DriveState;
+use serde::de::DeserializeOwned;
+
+use crate::sim::csv_out::{COLUMNS, SERVO_COLUMNS};
+
+/// `hexacue export` arguments.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ExportArgs {
+    /// A run directory (runs/<date-time>) or one .mcap file.
+    #[arg(value_name = "RUN")]
+    pub run: std::path::PathBuf,
+    /// Write frames.csv, status.csv and events.csv into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub csv: std::path::PathBuf,
+}
+
+/// The config the run was recorded with (its `hexacue.config` metadata),
+/// or the default when the recording has none.
+pub fn recorded_config(rec: &Recording) -> Result<Config> {
+    match rec
+        .metadata
+        .get("hexacue.config")
+        .and_then(|m| m.get("toml"))
+    {
+        Some(text) => Config::from_toml_str(text).context("the recorded config"),
+        None => Ok(Config::default()),
+    }
+}
+
+fn first_per_seq<T: DeserializeOwned>(rec: &Recording, topic: &str) -> BTreeMap<u64, T> {
+    let mut m = BTreeMap::new();
+    for (h, v) in rec.decode::<T>(topic) {
+        if h.origin_time_ns != 0 {
+            m.entry(h.seq).or_insert(v);
+        }
+    }
+    m
+}
+
+/// The per-frame table of a recording (the `hexacue sim --out` columns).
+pub fn frames(rec: &Recording, cfg: &Config) -> Result<Table> {
+    let rig = StewartPlatform::new(&cfg.kinematics).context("the platform from [kinematics]")?;
+    let driver: BTreeMap<u64, DriverInput> = first_per_seq(rec, "driver_input");
+    let motion: BTreeMap<u64, VehicleMotion> = first_per_seq(rec, "vehicle_motion");
+    let pose: BTreeMap<u64, PlatformCommand> = first_per_seq(rec, "platform_command");
+    let tuning: BTreeMap<u64, WashoutTuning> = first_per_seq(rec, "washout_tuning");
+    let legs: BTreeMap<u64, LegCommand> = first_per_seq(rec, "leg_command");
+    let servo: BTreeMap<u64, ServoFeedback> = first_per_seq(rec, "servo_feedback");
+    let names: Vec<&str> = COLUMNS
+        .iter()
+        .map(|c| c.0)
+        .chain(SERVO_COLUMNS.iter().map(|c| c.0))
+        .collect();
+    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(driver.len()); names.len()];
+    let nan = f64::NAN;
+    let mut guess = Pose::NEUTRAL;
+    for &seq in driver.keys() {
+        let mut row: BTreeMap<String, f64> = BTreeMap::new();
+        row.insert("t_s".into(), seq as f64 * FRAME_PERIOD_S);
+        if let Some(d) = driver.get(&seq) {
+            row.insert("steer_rad".into(), d.steer_rad);
+            row.insert("pedal_torque_nm".into(), d.pedal_torque_nm);
+            row.insert("brake".into(), d.brake);
+        }
+        if let Some(m) = motion.get(&seq) {
+            row.insert("speed_mps".into(), m.speed_mps);
+            for (i, a) in ["x", "y", "z"].iter().enumerate() {
+                row.insert(format!("veh_{a}_m"), m.position_m[i]);
+                row.insert(format!("f_{a}"), m.specific_force_mps2[i]);
+                row.insert(format!("w_{a}"), m.angular_velocity_rad_s[i]);
+            }
+            for (i, a) in ["roll", "pitch", "yaw"].iter().enumerate() {
+                row.insert(format!("veh_{a}_rad"), m.attitude_rad[i]);
+            }
+        }
+        if let Some(p) = pose.get(&seq) {
+            let p = Pose::from(*p);
+            for (n, v) in ["x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"]
+                .iter()
+                .zip(p.to_array())
+            {
+                row.insert((*n).to_string(), v);
+            }
+            for (i, l) in rig.inverse(&p).iter().enumerate() {
+                row.insert(format!("leg{}_m", i + 1), *l);
+            }
+        }
+        if let Some(t) = tuning.get(&seq) {
+            for (i, a) in ["x", "y", "z"].iter().enumerate() {
+                row.insert(format!("pf_{a}"), t.platform_specific_force_mps2[i]);
+                row.insert(format!("dl_{a}"), t.dl[i]);
+                row.insert(format!("al_{a}"), t.al[i]);
+                row.insert(format!("lfsf_{a}"), t.lfsf_mps2[i]);
+                row.insert(format!("w_hpf_d_{a}"), t.w_hpf_d_rad_s[i]);
+                row.insert(format!("w_hpf_theta_{a}"), t.w_hpf_theta_rad_s[i]);
+                row.insert(format!("k_{a}"), t.k[i]);
+            }
+            row.insert("w_lpf_d_x".into(), t.w_lpf_d_rad_s[0]);
+            row.insert("w_lpf_d_y".into(), t.w_lpf_d_rad_s[1]);
+            row.insert("tilt_rate_limit_rad_s".into(), t.tilt_rate_limit_rad_s);
+            row.insert("motion_rejected".into(), f64::from(t.motion_rejected));
+        }
+        if let Some(l) = legs.get(&seq) {
+            for i in 0..6 {
+                row.insert(format!("cmd{}_m", i + 1), l.leg_length_m[i]);
+            }
+            row.insert("sup_state".into(), f64::from(l.supervisor_state));
+        }
+        if let Some(s) = servo.get(&seq) {
+            for i in 0..6 {
+                let n = i + 1;
+                row.insert(format!("act{n}_m"), s.actual_leg_m[i]);
+                row.insert(format!("actv{n}_mps"), s.actual_velocity_mps[i]);
+                row.insert(format!("iq{n}_a"), s.iq_a[i]);
+                row.insert(format!("ferr{n}_m"), s.following_error_m[i]);
+                row.insert(
+                    format!("state{n}"),
+                    f64::from(DriveState::from_statusword(s.statusword[i]).code()),
+                );
+                row.insert(format!("fault{n}"), f64::from(s.fault_code[i]));
+            }
+            if let Ok(p) = rig.forward(&s.actual_leg_m, &guess) {
+                guess = p;
+                for (n, v) in [
+                    "act_x_m",
+                    "act_y_m",
+                    "act_z_m",
+                    "act_roll_rad",
+                    "act_pitch_rad",
+                    "act_yaw_rad",
+                ]
+                .iter()
+                .zip(p.to_array())
+                {
+                    row.insert((*n).to_string(), v);
+                }
+            }
+        }
+        for (j, n) in names.iter().enumerate() {
+            cols[j].push(row.get(*n).copied().unwrap_or(nan));
+        }
+    }
+    Ok(Table {
+        names: names.iter().map(|s| s.to_string()).collect(),
+        columns: cols,
+    })
+}
+
+/// Origin of the run's clock: the first input frame's origin time, ns.
+pub fn first_origin_ns(rec: &Recording) -> u64 {
+    rec.messages("driver_input")
+        .iter()
+        .map(|m| m.header().origin_time_ns)
+        .find(|&t| t != 0)
+        .unwrap_or(0)
+}
+
+/// Every status sample as CSV (`t_s` from the first input frame).
+pub fn status_csv(rec: &Recording) -> String {
+    let t0 = first_origin_ns(rec);
+    let fields = [
+        "state_name",
+        "supervisor_state_name",
+        "fault_name",
+        "frames_in",
+        "frames_out",
+        "deadline_misses",
+        "feedback_misses",
+        "frames_lost",
+        "overruns",
+        "late_notifies",
+        "interventions",
+        "rejected",
+        "transitions",
+        "last_latency_ns",
+        "max_latency_ns",
+    ];
+    let mut s = format!("t_s,process,{}\n", fields.join(","));
+    for name in rec.status_names() {
+        for m in rec.messages(&format!("status/{name}")) {
+            let t = (m.header().publish_time_ns as f64 - t0 as f64) * 1e-9;
+            s.push_str(&format!("{t},{name}"));
+            for f in fields {
+                let v = &m.value[f];
+                match v.as_str() {
+                    Some(text) => s.push_str(&format!(",{text}")),
+                    None => s.push_str(&format!(",{v}")),
+                }
+            }
+            s.push('\n');
+        }
+    }
+    s
+}
+
+/// Graph events and parameter changes as CSV: `t_s,kind,text`.
+pub fn events_csv(rec: &Recording) -> String {
+    let mut s = String::from("t_s,kind,text\n");
+    for (t, kind, text) in crate::report::events(rec) {
+        s.push_str(&format!(
+            "{t},{kind},\"{}\"\n",
+            text.replace('"', "'").replace('\n', "; ")
+        ));
+    }
+    s
+}
+
+/// Run `hexacue export`.
+pub fn export_command(args: &ExportArgs) -> Result<i32> {
+    let rec = Recording::open(&args.run)?;
+    let cfg = recorded_config(&rec)?;
+    let table = frames(&rec, &cfg)?;
+    std::fs::create_dir_all(&args.csv)
+        .with_context(|| format!("creating {}", args.csv.display()))?;
+    let write = |name: &str, text: String| -> Result<()> {
+        let p = args.csv.join(name);
+        std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))
+    };
+    write("frames.csv", table.to_csv())?;
+    write("status.csv", status_csv(&rec))?;
+    write("events.csv", events_csv(&rec))?;
+    for (f, why) in &rec.truncated {
+        eprintln!(
+            "hexacue: {}: read up to its last complete chunk ({why})",
+            f.display()
+        );
+    }
+    println!(
+        "exported {} frames from {} file(s) to {}",
+        table.len(),
+        rec.files.len(),
+        Path::new(&args.csv).display()
+    );
+    Ok(0)
+}
