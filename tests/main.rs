@@ -11,4 +11,5 @@ mod graph;
 mod launcher;
 mod mcap_spec;
 mod recorder;
+mod report;
 mod sim;

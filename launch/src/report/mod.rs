@@ -510,8 +510,9 @@ fn html(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-/// The files `write_report` produces (stems; each as .png and .svg).
-pub const PLOTS: [&str; 17] = [
+/// The plots `write_report` produces (stems; each as .png and .svg, next
+/// to `index.html` and `scores.md`).
+pub const PLOTS: [&str; 15] = [
     "fig06_trajectory",
     "fig07_position",
     "fig07_orientation",
@@ -527,8 +528,6 @@ pub const PLOTS: [&str; 17] = [
     "fig13_phase",
     "fig14_step_fixed",
     "fig15_step_fuzzy",
-    "index",
-    "scores",
 ];
 
 /// Write the report of `run` (and `compare`) into `out`.

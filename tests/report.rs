@@ -1,0 +1,118 @@
+//! `hexacue report` and `hexacue export`: every listed plot (PNG and SVG)
+//! and the index from a `hexacue sim` CSV and from a recording of a short
+//! graph run; the export of the recording has exactly the sim CSV's
+//! columns.
+
+use std::process::Stdio;
+use std::time::Duration;
+
+use hexacue::report::PLOTS;
+use hexacue_test_support::TempDir;
+
+use crate::graph::{hexacue, serial, Watchdog};
+
+fn assert_report(dir: &std::path::Path) {
+    let index = std::fs::read_to_string(dir.join("index.html")).expect("index.html");
+    for stem in PLOTS {
+        for ext in ["png", "svg"] {
+            let p = dir.join(format!("{stem}.{ext}"));
+            let len = std::fs::metadata(&p).map_or(0, |m| m.len());
+            assert!(len > 1000, "{} missing or empty ({len} bytes)", p.display());
+        }
+        assert!(index.contains(&format!("{stem}.png")), "index lacks {stem}");
+    }
+    assert!(
+        index.contains("fitness 1/ΣRMS"),
+        "scores table in the index"
+    );
+}
+
+#[test]
+fn the_report_makes_every_plot_from_a_sim_csv() {
+    let d = TempDir::new("rep");
+    let csv = d.path().join("ride.csv");
+    let o = hexacue()
+        .args(["sim", "--duration", "12", "--out"])
+        .arg(&csv)
+        .output()
+        .expect("sim");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = d.path().join("report");
+    let o = hexacue()
+        .arg("report")
+        .arg(&csv)
+        .arg("--compare")
+        .arg(&csv)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("report");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_report(&out);
+}
+
+#[test]
+fn a_recording_exports_to_the_sim_columns_and_reports_every_plot() {
+    let _serial = serial();
+    let p = crate::graph::prefix("rep");
+    let d = TempDir::new("rec");
+    let run = d.path().join("run");
+    let mut launcher = Watchdog(Some(
+        hexacue()
+            .args([
+                "run",
+                "--prefix",
+                &p,
+                "--duration",
+                "4",
+                "--quiet",
+                "--record",
+            ])
+            .arg(&run)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("hexacue run"),
+    ));
+    let st = launcher.wait(Duration::from_secs(60));
+    assert!(st.success(), "{}", launcher.stderr());
+    let csv = d.path().join("csv");
+    let o = hexacue()
+        .arg("export")
+        .arg(&run)
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .expect("export");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let frames = std::fs::read_to_string(csv.join("frames.csv")).expect("frames.csv");
+    let sim = d.path().join("sim.csv");
+    let o = hexacue()
+        .args(["sim", "--duration", "1", "--out"])
+        .arg(&sim)
+        .output()
+        .expect("sim");
+    assert!(o.status.success());
+    let sim_header = std::fs::read_to_string(&sim).expect("sim csv");
+    assert_eq!(
+        frames.lines().next(),
+        sim_header.lines().next(),
+        "the same columns as hexacue sim --out"
+    );
+    assert!(frames.lines().count() > 150, "frames of a 4 s run");
+    assert!(std::fs::read_to_string(csv.join("status.csv"))
+        .expect("status")
+        .contains(",kinematics,"));
+    let out = d.path().join("report");
+    let o = hexacue()
+        .arg("report")
+        .arg(&run)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("report");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_report(&out);
+    let index = std::fs::read_to_string(out.join("index.html")).expect("index");
+    assert!(index.contains("sequence gaps"), "recorder gap table");
+}
