@@ -108,7 +108,7 @@ fn channel_scores_of_a_delayed_half_sine() {
     assert_eq!(s.false_cues, 20);
     // Sampled at 20 ms, each episode is its length to within a frame.
     assert!(
-        (s.false_cue_s - 2.718).abs() <= 20.0 * DT,
+        (s.false_cue_s - 20.0 * 0.135_905).abs() <= 20.0 * DT,
         "{}",
         s.false_cue_s
     );

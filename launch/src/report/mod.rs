@@ -175,8 +175,11 @@ fn over_time(
     c
 }
 
-/// Every plot: `(file stem, caption, chart)`.
-fn run_charts(runs: &[&Loaded]) -> Vec<(String, String, Chart)> {
+/// A plot: file stem, caption, chart.
+type Plot = (String, String, Chart);
+
+/// Every plot of the run(s).
+fn run_charts(runs: &[&Loaded]) -> Vec<Plot> {
     let main = runs[0];
     let mut out = Vec::new();
     let mut traj = Chart {
@@ -337,12 +340,7 @@ fn run_charts(runs: &[&Loaded]) -> Vec<(String, String, Chart)> {
 }
 
 /// Paper figures 11, 13, 14, 15 on the chain with `cfg`, both modes.
-fn paper_charts(
-    cfg: &Config,
-) -> Result<(
-    Vec<(String, String, Chart)>,
-    Vec<crate::sim::sweep::SweepPoint>,
-)> {
+fn paper_charts(cfg: &Config) -> Result<(Vec<Plot>, Vec<crate::sim::sweep::SweepPoint>)> {
     let mut out = Vec::new();
     // Fig. 11: 0.5 Hz sine.
     let mut c11 = Chart {
