@@ -34,7 +34,7 @@ use crate::sim::csv_out::{COLUMNS, SERVO_COLUMNS};
 /// `hexacue export` arguments.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ExportArgs {
-    /// A run directory (runs/<date-time>) or one .mcap file.
+    /// A run directory (`runs/<date-time>`) or one .mcap file.
     #[arg(value_name = "RUN")]
     pub run: std::path::PathBuf,
     /// Write frames.csv, status.csv and events.csv into DIR.

@@ -66,7 +66,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub quiet: bool,
     /// Record the run into DIR (the recorder's files go straight into it;
-    /// default: runs/<UTC date-time>). Applies to every `stage = "recorder"`
+    /// default: `runs/<UTC date-time>`). Applies to every `stage = "recorder"`
     /// process of the launch file.
     #[arg(long, value_name = "DIR", conflicts_with = "no_record")]
     pub record: Option<PathBuf>,

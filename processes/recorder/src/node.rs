@@ -36,7 +36,7 @@ pub struct NodeArgs {
     #[command(flatten)]
     pub process: ProcessArgs,
     /// Run directory: files go in as recording-000.mcap, recording-001.mcap
-    /// (after a restart), … (default: runs/<UTC date-time>).
+    /// (after a restart), … (default: `runs/<UTC date-time>`).
     #[arg(long, value_name = "DIR")]
     pub dir: Option<PathBuf>,
     /// Close and write out a chunk at least this often, ms (1–1000).
