@@ -160,7 +160,7 @@ fn the_default_graph_runs_end_to_end_within_limits() {
         poses.drain(|f| pose_frames.push(f)).expect("poses");
         // Until all six have named themselves (the last one spawned
         // may still be starting).
-        let complete = names.len() == 6 && names.iter().all(|n| n != "hexacue");
+        let complete = names.len() == 6 && names.iter().all(|n| n.starts_with("hexacue-"));
         if !complete && !leg_frames.is_empty() {
             names = child_comms(launcher.child().id());
             names.sort();

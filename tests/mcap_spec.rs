@@ -60,11 +60,14 @@ fn records(mut b: &[u8], out: &mut SpecRead) -> usize {
         let Some(len) = u64le(b, 1) else {
             return b.len();
         };
-        let Some(content) = b.get(9..9 + len as usize) else {
+        let Some(end) = usize::try_from(len).ok().and_then(|l| l.checked_add(9)) else {
+            return b.len();
+        };
+        let Some(content) = b.get(9..end) else {
             return b.len();
         };
         record(op, content, out);
-        b = &b[9 + len as usize..];
+        b = &b[end..];
     }
 }
 

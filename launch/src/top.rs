@@ -468,10 +468,11 @@ mod tests {
             .lines()
             .find(|l| l.contains("washout "))
             .expect("washout row");
-        assert!(
-            washout_line.trim_end().ends_with('1'),
-            "one restart: {washout_line}"
-        );
+        let cells: Vec<&str> = washout_line
+            .trim_matches(|c: char| c == '│' || c.is_whitespace())
+            .split_whitespace()
+            .collect();
+        assert_eq!(cells.last(), Some(&"1"), "one restart: {washout_line}");
         assert!(text.contains("leg 4 0.7900 m"), "{text}");
         assert!(text.contains("mode fuzzy  generation 3"), "{text}");
         assert!(text.contains("tilt rate 4.00 deg/s"), "{text}");
