@@ -65,11 +65,19 @@ pub enum Command {
     /// Run the process graph from a launch file (default: the built-in
     /// launch/default.toml on the figure6 ride).
     Run(crate::run::RunArgs),
-    /// Talk to a running graph's supervisor: engage, park, estop, reset, status.
+    /// The control panel of a running graph: engage, park, estop, reset,
+    /// status; live washout parameters (set, get) and presets.
     Ctl(crate::ctl::CtlArgs),
     /// The graph under random faults and background load, run after run:
     /// recoveries, limit violations, detection and recovery times.
     Soak(crate::soak::SoakArgs),
+    /// A recording as CSV (the `hexacue sim --out` columns per frame).
+    Export(crate::export::ExportArgs),
+    /// Plots (PNG, SVG) and an index.html of a recording or a sim CSV,
+    /// with the paper's figures and the cue-quality scores.
+    Report(crate::report::ReportArgs),
+    /// Live monitor of a running graph (terminal UI).
+    Top(crate::top::TopArgs),
     /// Run one process of the graph (what `hexacue run` starts; for
     /// launch/manual.sh and debugging).
     #[command(subcommand, hide = true)]
@@ -96,6 +104,8 @@ pub enum NodeCommand {
     Kinematics(hexacue_kinematics::node::NodeArgs),
     /// The servo-drive emulator.
     Servo(hexacue_servo::node::NodeArgs),
+    /// The recorder: every topic into MCAP files (not in the frame path).
+    Recorder(hexacue_recorder::node::NodeArgs),
 }
 
 impl NodeCommand {
@@ -107,6 +117,7 @@ impl NodeCommand {
             NodeCommand::Washout(_) => StageKind::Washout,
             NodeCommand::Kinematics(_) => StageKind::Kinematics,
             NodeCommand::Servo(_) => StageKind::Servo,
+            NodeCommand::Recorder(_) => StageKind::Recorder,
         }
     }
 
@@ -118,6 +129,7 @@ impl NodeCommand {
             NodeCommand::Washout(a) => hexacue_washout::node::run(cfg, &a),
             NodeCommand::Kinematics(a) => hexacue_kinematics::node::run(cfg, &a),
             NodeCommand::Servo(a) => hexacue_servo::node::run(cfg, &a),
+            NodeCommand::Recorder(a) => hexacue_recorder::node::run(cfg, &a),
         }
     }
 
@@ -190,6 +202,9 @@ fn dispatch(cli: Cli) -> Result<i32> {
         Command::Run(args) => crate::run::run_command(args, &global),
         Command::Ctl(args) => crate::ctl::ctl_command(args),
         Command::Soak(args) => crate::soak::run(&cfg, &args),
+        Command::Export(args) => crate::export::export_command(&args),
+        Command::Report(args) => crate::report::report_command(&args),
+        Command::Top(args) => crate::top::top_command(&args),
         Command::Node(node) => node.run(cfg).map(|()| exit::OK),
     }
 }

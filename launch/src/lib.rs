@@ -8,8 +8,12 @@
 pub mod chain;
 pub mod cli;
 pub mod ctl;
+pub mod cue;
 pub mod exit;
+pub mod export;
 pub mod geometry_cmd;
+pub mod report;
 pub mod run;
 pub mod sim;
 pub mod soak;
+pub mod top;

@@ -19,6 +19,7 @@ use iceoryx2::service::builder::request_response::RequestResponseOpenOrCreateErr
 use iceoryx2::service::port_factory::client::ClientCreateError;
 use iceoryx2::service::port_factory::server::ServerCreateError;
 use iceoryx2::service::service_name::ServiceNameError;
+use iceoryx2::service::ServiceListError;
 use iceoryx2_cal::named_concept::NamedConceptRemoveError;
 
 /// An error reported by iceoryx2, by the call that reported it.
@@ -97,6 +98,9 @@ pub enum IoxError {
     /// Getting a blackboard entry to write.
     #[error("{0}")]
     EntryMut(#[from] EntryHandleMutError),
+    /// Listing the services of a graph.
+    #[error("{0}")]
+    ServiceList(#[from] ServiceListError),
     /// Removing a graph's management segment.
     #[error("{0}")]
     Remove(#[from] NamedConceptRemoveError),
@@ -142,6 +146,18 @@ pub enum RuntimeError {
     /// An injected fault (SIGUSR1) asked the process to fail.
     #[error("injected fault: the process was asked to fail (SIGUSR1)")]
     InjectedExit,
+    /// No process serves the washout's live-parameter service.
+    #[error("no washout serves the live-parameter service of graph `{prefix}` (is its washout process running with this prefix?)")]
+    NoParamServer {
+        /// The graph prefix.
+        prefix: String,
+    },
+    /// The live-parameter service did not answer in time.
+    #[error("the washout did not answer within {timeout_ms} ms")]
+    ParamTimeout {
+        /// How long was waited, ms.
+        timeout_ms: u64,
+    },
     /// A system call failed.
     #[error("{what}: {errno}")]
     Os {

@@ -80,6 +80,14 @@ pub struct RunArgs {
     /// nan (e.g. `kill:washout@8s`, `stop:dynamics@12s+300ms`); repeatable.
     #[arg(long = "inject", value_name = "SPEC")]
     pub inject: Vec<String>,
+    /// Record the run into DIR (the recorder's files go straight into it;
+    /// default: `runs/<UTC date-time>`). Applies to every `stage = "recorder"`
+    /// process of the launch file.
+    #[arg(long, value_name = "DIR", conflicts_with = "no_record")]
+    pub record: Option<PathBuf>,
+    /// Leave the recorder processes of the launch file out.
+    #[arg(long)]
+    pub no_record: bool,
 }
 
 /// `hexacue run --at-end`.
@@ -128,6 +136,44 @@ fn choose_ride(launch: &mut Launch, args: &RunArgs) {
     }
 }
 
+/// Apply `--record`/`--no-record` to the recorder processes of `launch`;
+/// returns the run directory when something records.
+pub fn apply_record(launch: &mut Launch, args: &RunArgs) -> Option<PathBuf> {
+    let is_recorder =
+        |p: &launch_file::ProcessSpec| p.exe == Executable::Stage(StageKind::Recorder);
+    if args.no_record {
+        let gone: Vec<String> = launch
+            .processes
+            .iter()
+            .filter(|p| is_recorder(p))
+            .map(|p| p.section.name.clone())
+            .collect();
+        launch.processes.retain(|p| !is_recorder(p));
+        for p in &mut launch.processes {
+            p.section.start_after.retain(|a| !gone.contains(a));
+        }
+        return None;
+    }
+    let dir = args
+        .record
+        .clone()
+        .unwrap_or_else(hexacue_recorder::node::default_run_dir);
+    let mut any = false;
+    for p in launch.processes.iter_mut().filter(|p| is_recorder(p)) {
+        any = true;
+        if !p
+            .section
+            .args
+            .iter()
+            .any(|a| a == "--dir" || a.starts_with("--dir="))
+        {
+            p.section.args.push("--dir".into());
+            p.section.args.push(dir.display().to_string());
+        }
+    }
+    any.then_some(dir)
+}
+
 const POLL: Duration = Duration::from_millis(20);
 
 /// Run `hexacue run`; `config` is the global `--config`/`--set`, passed to
@@ -135,6 +181,7 @@ const POLL: Duration = Duration::from_millis(20);
 pub fn run_command(args: RunArgs, config: &GlobalArgs) -> Result<i32> {
     let mut launch = Launch::load(args.launch_file.as_deref())?;
     choose_ride(&mut launch, &args);
+    let record_dir = apply_record(&mut launch, &args);
     let prefix = args
         .prefix
         .clone()
@@ -218,6 +265,9 @@ pub fn run_command(args: RunArgs, config: &GlobalArgs) -> Result<i32> {
         launch.origin,
         names.join(" → ")
     );
+    if let Some(dir) = &record_dir {
+        eprintln!("hexacue: recording to {}", dir.display());
+    }
 
     let started = start_all(
         &mut procs,

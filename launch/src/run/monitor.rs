@@ -11,13 +11,13 @@ use anyhow::Result;
 use hexacue_common::config::graph::{Recovery, RecoveryConfig};
 use hexacue_common::wire::SupervisorFault;
 use hexacue_common::wire::{
-    status_service, ControlCommand, ControlResponse, DriverInput, ProcessStatus, ServoFeedback,
-    StageKind, SupervisorState, Topic,
+    status_service, ControlCommand, ControlResponse, DriverInput, EventKind, GraphEvent,
+    ProcessStatus, ServoFeedback, StageKind, SupervisorState, Topic,
 };
 use hexacue_runtime::control::ControlClient;
 use hexacue_runtime::graph::Graph;
 use hexacue_runtime::memory::GraphMemory;
-use hexacue_runtime::ports::{FrameSubscriber, MONITOR_BUFFER};
+use hexacue_runtime::ports::{FramePublisher, FrameSubscriber, MONITOR_BUFFER};
 use hexacue_runtime::time::monotonic_ns;
 
 /// One supervisor transition.
@@ -84,6 +84,7 @@ pub struct Monitor {
     control: ControlClient,
     memory: GraphMemory,
     recovery: RecoveryConfig,
+    event_pub: FramePublisher<GraphEvent>,
     start_ns: u64,
 }
 
@@ -120,7 +121,9 @@ impl Monitor {
         let input =
             FrameSubscriber::create_named(&graph, DriverInput::SERVICE, 0, MONITOR_BUFFER, None)?;
         let control = ControlClient::create(&graph)?;
+        let event_pub = FramePublisher::create_named(&graph, GraphEvent::SERVICE, 1, None)?;
         Ok(Monitor {
+            event_pub,
             input,
             graph,
             watched,
@@ -144,8 +147,20 @@ impl Monitor {
         &self.graph
     }
 
-    /// Record an event at `t_ns` (CLOCK_MONOTONIC).
+    /// Record an event at `t_ns` (CLOCK_MONOTONIC): for the log and the
+    /// summary, and on the `events` topic, which recordings keep and
+    /// `hexacue report` marks.
     pub fn note(&mut self, t_ns: u64, source: &str, what: String) {
+        let kind = if what.starts_with("injected") {
+            EventKind::Inject
+        } else if what.starts_with("restarted") {
+            EventKind::Restart
+        } else if what.starts_with("exited") {
+            EventKind::Exit
+        } else {
+            EventKind::Note
+        };
+        self.event(kind, &format!("{source}: {what}"));
         self.events.push(Event {
             t_s: t_ns.saturating_sub(self.start_ns) as f64 * 1e-9,
             source: source.to_string(),
@@ -295,6 +310,15 @@ impl Monitor {
     /// Send a control command.
     pub fn control(&self, cmd: ControlCommand, timeout: Duration) -> Result<ControlResponse> {
         Ok(self.control.request(cmd, timeout)?)
+    }
+
+    /// Publish a graph event (a restart, an exit) on the `events` topic,
+    /// which recordings keep and `hexacue report` marks.
+    pub fn event(&mut self, kind: EventKind, text: &str) {
+        let seq = self.event_pub.sent() + 1;
+        if let Err(e) = self.event_pub.publish(seq, 0, GraphEvent::new(kind, text)) {
+            tracing::warn!(error = %e, "cannot publish a graph event");
+        }
     }
 
     /// Seconds since start.
