@@ -470,7 +470,10 @@ fn one_run(
     cmd.args(["run", "--quiet", "--prefix", &prefix, "--summary-json"])
         .arg(&json);
     if let Some(d) = args.duration {
-        cmd.arg("--duration").arg(d.to_string());
+        // A fixed length: the ride loops until then.
+        cmd.arg("--duration")
+            .arg(d.to_string())
+            .args(["--at-end", "loop"]);
     }
     for s in specs {
         cmd.arg("--inject").arg(s);
