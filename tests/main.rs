@@ -13,4 +13,5 @@ mod launcher;
 mod mcap_spec;
 mod recorder;
 mod report;
+mod rides;
 mod sim;

@@ -7,5 +7,3 @@ mod behaviour;
 mod common;
 mod no_alloc;
 mod paper_claims;
-mod rides;
-mod scenarios;
