@@ -254,12 +254,11 @@ fn print_step(order: u8, axis: usize, name: &str, r: &StepResult) {
     );
 }
 
-/// Fig. 14/15 with the default tuning (tilt rate 2–5 deg/s, within the
+/// Fig. 14/15 with the default tuning (tilt rate 3–5 deg/s, within the
 /// paper's 1–5): fuzzy mode reaches the target tilt sooner and reverses
 /// sooner, for a smaller target (smaller K, §5.2). Its return to neutral is
-/// *not* faster: once the step ends LFSF is small, so the tilt returns at
-/// the VS rate, 2 deg/s, below the fixed 3 deg/s, and the smaller target
-/// shortens the way back by only 20 % (see the next test).
+/// faster only because the slowest fuzzy tilt rate is not below the fixed
+/// one (with a 2 deg/s VS it was slower; see the next test).
 #[test]
 fn step_fuzzy_reaches_the_target_tilt_sooner_and_reverses_sooner() {
     for order in ORDERS {
