@@ -197,11 +197,18 @@ pub struct FaultOutcome {
     pub at_s: f64,
     /// The supervisor was running when it came.
     pub while_running: bool,
-    /// From the fault to the supervisor leaving running (or the launcher
-    /// seeing the death), s.
+    /// From the fault to its first sign where people look: the supervisor
+    /// leaving running, the launcher seeing the death, or the drives
+    /// faulting (a frozen kinematics is seen by the drives' command
+    /// timeout, not by its own frozen supervisor), s.
     pub detected_after_s: Option<f64>,
+    /// Who saw it first: `supervisor`, `launcher` or `drives`.
+    pub detected_by: Option<&'static str>,
     /// From the fault back to running, s.
     pub running_after_s: Option<f64>,
+    /// The chain absorbed it: the supervisor never left running, no drive
+    /// faulted, no process died (NaN replaced by a plausibility guard).
+    pub absorbed: bool,
 }
 
 /// One run.
@@ -242,8 +249,14 @@ pub struct SoakReport {
     pub recoveries: usize,
     /// Limit violations in all (must be 0).
     pub limit_violations: u64,
+    /// Faults the chain absorbed (the platform never left running).
+    pub absorbed: usize,
+    /// Median detection time of the faults that were seen, s.
+    pub median_detection_s: f64,
     /// Worst detection time, s.
     pub worst_detection_s: f64,
+    /// Median time back to running of the faults that were seen, s.
+    pub median_recovery_s: f64,
     /// Worst time back to running, s.
     pub worst_recovery_s: f64,
     /// Runs that ended parked.
@@ -405,11 +418,19 @@ pub fn run(cfg: &Config, args: &SoakArgs) -> Result<i32> {
     let _ = std::fs::remove_dir_all(&dir);
     let all = || runs.iter().flat_map(|r| r.faults.iter());
     let worst = |f: fn(&FaultOutcome) -> Option<f64>| all().filter_map(f).fold(0.0, f64::max);
+    let median = |f: fn(&FaultOutcome) -> Option<f64>| {
+        let mut v: Vec<f64> = all().filter(|o| !o.absorbed).filter_map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(0.0)
+    };
     let report = SoakReport {
         faults_injected: all().count(),
         recoveries: all().filter(|f| f.running_after_s.is_some()).count(),
         limit_violations: runs.iter().map(|r| r.violations.total()).sum(),
+        absorbed: all().filter(|f| f.absorbed).count(),
+        median_detection_s: median(|f| f.detected_after_s),
         worst_detection_s: worst(|f| f.detected_after_s),
+        median_recovery_s: median(|f| f.running_after_s),
         worst_recovery_s: worst(|f| f.running_after_s),
         ended_parked: runs.iter().filter(|r| r.final_state == "parked").count(),
         ended_in_fault: runs.iter().filter(|r| r.final_state == "fault").count(),
@@ -418,13 +439,16 @@ pub fn run(cfg: &Config, args: &SoakArgs) -> Result<i32> {
         runs,
     };
     println!(
-        "soak: {} runs{}: {} faults injected, {} recovered to running, {} limit violations, worst detection {:.3} s, worst back to running {:.2} s, {} ended parked, {} ended in a latched fault, {} with restarts given up",
+        "soak: {} runs{}: {} faults injected, {} recovered to running ({} absorbed without leaving it), {} limit violations, detection median {:.3} s worst {:.3} s, back to running median {:.2} s worst {:.2} s, {} ended parked, {} ended in a latched fault, {} with restarts given up",
         report.runs.len(),
         if report.load { " under load" } else { "" },
         report.faults_injected,
         report.recoveries,
+        report.absorbed,
         report.limit_violations,
+        report.median_detection_s,
         report.worst_detection_s,
+        report.median_recovery_s,
         report.worst_recovery_s,
         report.ended_parked,
         report.ended_in_fault,
@@ -600,10 +624,17 @@ fn outcome(
         .iter()
         .find(|(t, w)| *t >= at && w.contains(" exited "))
         .map(|e| e.0);
-    let detected = match (left, died) {
-        (Some(a), Some(b)) => Some(a.min(b)),
-        (a, b) => a.or(b),
-    };
+    // The monitor's drive-fault lines: "axis 3 …" / "axes 1,2 …".
+    let drives = events
+        .iter()
+        .find(|(t, w)| *t >= at && (w.starts_with("axis ") || w.starts_with("axes ")))
+        .map(|e| e.0);
+    let (detected, detected_by) = [(left, "supervisor"), (died, "launcher"), (drives, "drives")]
+        .into_iter()
+        .filter_map(|(t, who)| t.map(|t| (t, who)))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map_or((None, None), |(t, who)| (Some(t), Some(who)));
+    let absorbed = while_running && detected.is_none();
     let back = match left {
         None if while_running => Some(0.0),
         _ => transitions
@@ -616,7 +647,9 @@ fn outcome(
         at_s: at,
         while_running,
         detected_after_s: detected.map(|d| d - at),
+        detected_by,
         running_after_s: back,
+        absorbed,
     }
 }
 
@@ -651,6 +684,52 @@ mod tests {
                 crashes.push((i.process.clone(), t));
             }
         }
+    }
+
+    #[test]
+    fn a_fault_is_seen_by_whoever_sees_it_first_or_absorbed() {
+        let tr = |t: f64, from: &str, to: &str| (t, from.to_string(), to.to_string());
+        let ev = |t: f64, w: &str| (t, w.to_string());
+        // A frozen kinematics: its own supervisor only moves after SIGCONT,
+        // the drives time out after three frames.
+        let transitions = [
+            tr(1.0, "engaging", "running"),
+            tr(10.8, "running", "fault"),
+            tr(10.85, "fault", "running"),
+        ];
+        let events = [
+            ev(10.0, "kinematics injected stop for 800 ms"),
+            ev(10.06, "axes 1,2,3,4,5,6 command_timeout 0x8130"),
+        ];
+        let o = outcome(
+            "stop:kinematics@10s+800ms",
+            10.0,
+            20.0,
+            &transitions,
+            &events,
+        );
+        assert!(o.while_running && !o.absorbed);
+        assert_eq!(o.detected_by, Some("drives"));
+        assert!((o.detected_after_s.unwrap() - 0.06).abs() < 1e-9);
+        assert!((o.running_after_s.unwrap() - 0.85).abs() < 1e-9);
+        // A killed washout: the launcher sees the exit before the hold.
+        let events = [
+            ev(10.0, "washout injected kill"),
+            ev(10.002, "washout exited (signal 9)"),
+        ];
+        let transitions = [
+            tr(1.0, "engaging", "running"),
+            tr(10.03, "running", "hold"),
+            tr(11.0, "engaging", "running"),
+        ];
+        let o = outcome("kill:washout@10s", 10.0, 20.0, &transitions, &events);
+        assert_eq!(o.detected_by, Some("launcher"));
+        // NaN replaced by the guard: nothing moves.
+        let transitions = [tr(1.0, "engaging", "running")];
+        let events = [ev(10.0, "dynamics injected nan for 1 s")];
+        let o = outcome("nan:dynamics@10s+1s", 10.0, 20.0, &transitions, &events);
+        assert!(o.absorbed && o.detected_by.is_none());
+        assert_eq!(o.running_after_s, Some(0.0));
     }
 
     #[test]
