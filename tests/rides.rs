@@ -10,6 +10,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use hexacue::chain::{Chain, FrameRecord};
+use hexacue_common::config::washout::{FUZZY_INPUTS, FUZZY_OUTPUTS};
 use hexacue_common::config::Config;
 use hexacue_common::constants::FRAME_PERIOD_S as DT;
 use hexacue_common::wire::SupervisorState;
@@ -188,31 +189,19 @@ fn builtin_scenarios_keep_every_leg_inside_the_supervisor_limits() {
     }
 }
 
-/// Names of the flattened [`Tuning`] fields checked for smoothness.
-const TUNED: [&str; 18] = [
-    "DL_x",
-    "DL_y",
-    "DL_z",
-    "AL_roll",
-    "AL_pitch",
-    "AL_yaw",
-    "w_hpf_d_x",
-    "w_hpf_d_y",
-    "w_hpf_d_z",
-    "w_lpf_d_x",
-    "w_lpf_d_y",
-    "w_hpf_theta_x",
-    "w_hpf_theta_y",
-    "w_hpf_theta_z",
-    "k_x",
-    "k_y",
-    "k_z",
-    "tilt_rate_limit",
-];
-/// The first six of [`TUNED`] are margins (inputs), the rest outputs.
+/// Names of the flattened [`Tuning`] fields checked for smoothness: the six
+/// margin inputs, then every fuzzy output (the config's own name tables).
+fn tuned(i: usize) -> &'static str {
+    if i < N_MARGINS {
+        FUZZY_INPUTS[i]
+    } else {
+        FUZZY_OUTPUTS[i - N_MARGINS]
+    }
+}
+/// The first six of the flattened fields are margins (inputs), the rest outputs.
 const N_MARGINS: usize = 6;
 
-/// The margins and the tuned parameters, in [`TUNED`] order (tilt rate in
+/// The margins and the tuned parameters, in [`tuned`] order (tilt rate in
 /// rad/s).
 fn flatten(t: &Tuning) -> [f64; 18] {
     let mut v = [0.0; 18];
@@ -273,7 +262,7 @@ fn figure6_fuzzy_tuning_changes_smoothly_frame_to_frame() {
         prev = Some(now);
     });
     for i in 0..18 {
-        let name = TUNED[i];
+        let name = tuned(i);
         let bound = if i < N_MARGINS { 0.05 } else { 0.1 * range[i] };
         println!(
             "figure6 fuzzy: largest per-frame change of {name}: {:.4} at t = {:.2} s, bound {bound:.4}",
