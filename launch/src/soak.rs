@@ -401,7 +401,7 @@ pub fn run(cfg: &Config, args: &SoakArgs) -> Result<i32> {
         };
         let r = one_run(cfg, args, run, &specs, &dir)?;
         eprintln!(
-            "hexacue soak: run {}: exit {}, ended by {}, supervisor {} ({}), {} faults, {} recovered, {} violations, {} restarts",
+            "hexacue soak: run {}: exit {}, ended by {}, supervisor {} ({}), {} faults, {} recovered, {} violations, {} restarts, {} stalls counted by the final processes, latency p99.9 {:.2} ms",
             run + 1,
             r.exit_code,
             r.ended_by,
@@ -410,7 +410,9 @@ pub fn run(cfg: &Config, args: &SoakArgs) -> Result<i32> {
             r.faults.len(),
             r.faults.iter().filter(|f| f.running_after_s.is_some()).count(),
             r.violations.total(),
-            r.restarts
+            r.restarts,
+            r.stalls,
+            r.latency_p99_9_ms
         );
         runs.push(r);
     }
@@ -593,6 +595,9 @@ fn one_run(
     })
 }
 
+/// How long after a fault ends its first sign may come, s.
+const DETECTION_WINDOW_S: f64 = 1.0;
+
 /// What followed a fault injected at `at` (until the next one at `next`):
 /// the first moment the supervisor left running (or the death was seen),
 /// the first return to running. A fault the chain absorbed (the supervisor
@@ -610,6 +615,12 @@ fn outcome(
         .cloned()
         .collect();
     let events: Vec<_> = events.iter().filter(|e| e.0 < next).cloned().collect();
+    // What a fault can cause starts while it lasts or just after: a sign
+    // later than its length plus a second is something else (a host stall).
+    let length = spec
+        .parse::<crate::run::inject::Injection>()
+        .map_or(0.0, |i| i.length.as_secs_f64());
+    let sign_until = next.min(at + length + DETECTION_WINDOW_S);
     let state_at = transitions
         .iter()
         .take_while(|t| t.0 <= at)
@@ -618,16 +629,18 @@ fn outcome(
     let while_running = state_at == "running";
     let left = transitions
         .iter()
-        .find(|t| t.0 >= at && t.1 == "running")
+        .find(|t| t.0 >= at && t.0 < sign_until && t.1 == "running")
         .map(|t| t.0);
     let died = events
         .iter()
-        .find(|(t, w)| *t >= at && w.contains(" exited "))
+        .find(|(t, w)| *t >= at && *t < sign_until && w.contains(" exited "))
         .map(|e| e.0);
     // The monitor's drive-fault lines: "axis 3 …" / "axes 1,2 …".
     let drives = events
         .iter()
-        .find(|(t, w)| *t >= at && (w.starts_with("axis ") || w.starts_with("axes ")))
+        .find(|(t, w)| {
+            *t >= at && *t < sign_until && (w.starts_with("axis ") || w.starts_with("axes "))
+        })
         .map(|e| e.0);
     let (detected, detected_by) = [(left, "supervisor"), (died, "launcher"), (drives, "drives")]
         .into_iter()
@@ -724,8 +737,13 @@ mod tests {
         ];
         let o = outcome("kill:washout@10s", 10.0, 20.0, &transitions, &events);
         assert_eq!(o.detected_by, Some("launcher"));
-        // NaN replaced by the guard: nothing moves.
-        let transitions = [tr(1.0, "engaging", "running")];
+        // NaN replaced by the guard: nothing moves; a host stall 3 s after
+        // its end is not its doing.
+        let transitions = [
+            tr(1.0, "engaging", "running"),
+            tr(14.0, "running", "fault"),
+            tr(14.01, "fault", "running"),
+        ];
         let events = [ev(10.0, "dynamics injected nan for 1 s")];
         let o = outcome("nan:dynamics@10s+1s", 10.0, 20.0, &transitions, &events);
         assert!(o.absorbed && o.detected_by.is_none());
