@@ -78,6 +78,9 @@ pub enum Command {
     Report(crate::report::ReportArgs),
     /// Live monitor of a running graph (terminal UI).
     Top(crate::top::TopArgs),
+    /// Benchmarks: `bench jitter`, the graph's timing against a probe and a
+    /// bare iceoryx2 chain measured in the same run.
+    Bench(crate::bench::BenchArgs),
     /// Run one process of the graph (what `hexacue run` starts; for
     /// launch/manual.sh and debugging).
     #[command(subcommand, hide = true)]
@@ -205,6 +208,7 @@ fn dispatch(cli: Cli) -> Result<i32> {
         Command::Export(args) => crate::export::export_command(&args),
         Command::Report(args) => crate::report::report_command(&args),
         Command::Top(args) => crate::top::top_command(&args),
+        Command::Bench(args) => crate::bench::bench_command(args, &global),
         Command::Node(node) => node.run(cfg).map(|()| exit::OK),
     }
 }

@@ -5,6 +5,7 @@
 //!
 //! Exit codes: one fatal path, [`exit`].
 
+pub mod bench;
 pub mod chain;
 pub mod cli;
 pub mod ctl;

@@ -502,7 +502,7 @@ impl GraphEvent {
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize, serde::Deserialize,
 )]
-#[type_name("hexacue::ProcessStatus.v3")]
+#[type_name("hexacue::ProcessStatus.v4")]
 #[repr(C)]
 pub struct ProcessStatus {
     /// Which stage this process runs ([`StageKind`] code).
@@ -557,6 +557,17 @@ pub struct ProcessStatus {
     pub last_latency_ns: u64,
     /// Largest such latency seen, ns.
     pub max_latency_ns: u64,
+    /// The frame after which allocations are counted (the end of warm-up);
+    /// 0 while the process is still warming up.
+    pub counting_since_frame: u64,
+    /// Heap allocations the frame thread made since warm-up (the counting
+    /// allocator of the `hexacue` binary, per thread).
+    pub allocations_after_warmup: u64,
+    /// iceoryx2 sample loans since warm-up: iceoryx2 0.10 allocates one
+    /// small block per loan (`ChunkMutSharedState::new`), so
+    /// `allocations_after_warmup − loans_after_warmup` is what our own code
+    /// allocated.
+    pub loans_after_warmup: u64,
 }
 
 impl Topic for ProcessStatus {

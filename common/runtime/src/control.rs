@@ -63,6 +63,7 @@ impl ControlServer {
             let cmd = ControlCommand::from_code(active.payload().command);
             let response = handle(cmd);
             // A client that gave up is no error of ours.
+            crate::ports::note_loan();
             let _ = active.send_copy(response);
             n += 1;
         }

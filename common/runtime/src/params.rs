@@ -66,6 +66,7 @@ impl ParamServer {
             let mut response = Box::<ParamResponse>::default();
             handle(active.payload(), &mut response);
             // A client that gave up is no error of ours.
+            crate::ports::note_loan();
             let _ = active.send_copy(*response);
             n += 1;
         }

@@ -12,6 +12,7 @@
 //! replaces an unread one and nothing queues stale frames; monitors (the
 //! launcher, tests, `hexacue ctl`) may ask for a deeper buffer.
 
+use core::sync::atomic::{AtomicU64, Ordering};
 use core::time::Duration;
 
 use hexacue_common::wire::{FrameHeader, Topic};
@@ -34,6 +35,23 @@ pub const MAX_SUBSCRIBERS: usize = 8;
 pub const MAX_PUBLISHERS: usize = 2;
 /// Nodes per service.
 pub const MAX_NODES: usize = 16;
+
+/// iceoryx2 sample loans of this process (frame and status samples,
+/// control and parameter responses): iceoryx2 0.10 allocates one small
+/// block per loan, so the allocation counts of a process are judged against
+/// this ([`loans`]).
+static LOANS: AtomicU64 = AtomicU64::new(0);
+
+/// Count one iceoryx2 loan (every `loan_uninit`/`send_copy` of ours).
+#[inline]
+pub fn note_loan() {
+    LOANS.fetch_add(1, Ordering::Relaxed);
+}
+
+/// iceoryx2 sample loans this process made so far.
+pub fn loans() -> u64 {
+    LOANS.load(Ordering::Relaxed)
+}
 
 /// One received sample: header and payload, copied out of shared memory.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -150,6 +168,7 @@ impl<T: Topic> FramePublisher<T> {
         origin_time_ns: u64,
         value: T,
     ) -> Result<u64, RuntimeError> {
+        note_loan();
         let mut sample = self.publisher.loan_uninit().map_err(RuntimeError::send)?;
         let now = monotonic_ns();
         *sample.user_header_mut() = FrameHeader {
@@ -163,6 +182,7 @@ impl<T: Topic> FramePublisher<T> {
 
     /// Publish as the origin of a frame: origin time = publish time = now.
     pub fn publish_origin(&mut self, seq: u64, value: T) -> Result<u64, RuntimeError> {
+        note_loan();
         let mut sample = self.publisher.loan_uninit().map_err(RuntimeError::send)?;
         let now = monotonic_ns();
         *sample.user_header_mut() = FrameHeader {

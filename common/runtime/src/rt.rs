@@ -1,5 +1,5 @@
 //! Real-time settings where permitted: SCHED_FIFO priority, CPU affinity,
-//! `mlockall`, `/dev/cpu_dma_latency`, and the parent-death signal. Each
+//! `mlockall` with the stack pre-faulted, `/dev/cpu_dma_latency`, and the parent-death signal. Each
 //! setting that the system refuses (no CAP_SYS_NICE, a container, a CPU that
 //! does not exist) is reported once through [`WarnOnce`] and the process
 //! runs on without it.
@@ -37,6 +37,22 @@ impl WarnOnce {
 /// Lock all current and future pages in memory (no page faults in the loop).
 pub fn lock_memory() -> Result<(), Errno> {
     mlockall(MlockAllFlags::MCL_CURRENT | MlockAllFlags::MCL_FUTURE)
+}
+
+/// Stack a process pre-faults at start: far more than any frame uses.
+pub const PREFAULT_STACK_BYTES: usize = 512 * 1024;
+
+/// Touch [`PREFAULT_STACK_BYTES`] of the calling thread's stack, so that
+/// with `mlockall(MCL_CURRENT | MCL_FUTURE)` those pages are resident and
+/// locked before the first frame (no page fault in the loop).
+#[inline(never)]
+pub fn prefault_stack() -> u8 {
+    let mut block = [0u8; PREFAULT_STACK_BYTES];
+    // Write every page through black_box so the optimizer keeps the array.
+    for i in (0..PREFAULT_STACK_BYTES).step_by(4096) {
+        block[i] = std::hint::black_box(i as u8);
+    }
+    std::hint::black_box(&block)[PREFAULT_STACK_BYTES - 4096]
 }
 
 /// Pin `pid` (0 = this thread) to `cpus`.
@@ -114,8 +130,11 @@ impl RtRequest {
             }
         }
         if self.mlockall {
-            if let Err(e) = lock_memory() {
-                warn.warn("mlockall", e);
+            match lock_memory() {
+                Ok(()) => {
+                    prefault_stack();
+                }
+                Err(e) => warn.warn("mlockall", e),
             }
         }
     }

@@ -95,6 +95,12 @@ impl<In: Topic, Out: Topic> Transform<In, Out> {
                         .publish(frame.header.seq, frame.header.origin_time_ns, out)?;
                 self.stats
                     .published(started, frame.header.origin_time_ns, woke, published);
+                started.status.frame_timing(
+                    frame.header.seq,
+                    woke.saturating_sub(frame.header.publish_time_ns),
+                    published.saturating_sub(woke),
+                    published,
+                );
                 started.status.set_state(ProcessState::Running);
             }
         }

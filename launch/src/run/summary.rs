@@ -77,6 +77,17 @@ pub struct ProcessSummary {
     pub interrupted_waits: u64,
     /// Inputs it rejected (implausible motion, poisoned commands, bad poses).
     pub rejected: u64,
+    /// Frames of warm-up after which allocations are counted (0: the
+    /// process never got that far).
+    pub counting_since_frame: u64,
+    /// Heap allocations of its frame thread after warm-up.
+    pub allocations_after_warmup: u64,
+    /// iceoryx2 sample loans after warm-up (iceoryx2 0.10 allocates one
+    /// block per loan, inside `loan`).
+    pub iceoryx2_loans_after_warmup: u64,
+    /// `allocations_after_warmup − iceoryx2_loans_after_warmup`: what our
+    /// own code allocated per frame (0 is the rule).
+    pub own_allocations_after_warmup: i64,
 }
 
 /// Deadline misses of one link.
@@ -182,6 +193,11 @@ pub fn processes_and_links(
             longest_stall_ms: s.longest_stall_ns as f64 * 1e-6,
             interrupted_waits: s.interrupted_waits,
             rejected: s.rejected,
+            counting_since_frame: s.counting_since_frame,
+            allocations_after_warmup: s.allocations_after_warmup,
+            iceoryx2_loans_after_warmup: s.loans_after_warmup,
+            own_allocations_after_warmup: s.allocations_after_warmup as i64
+                - s.loans_after_warmup as i64,
         });
         if let Some(topic) = upstream_topic(s.stage) {
             links.push(LinkSummary {
@@ -256,6 +272,21 @@ impl Summary {
                 p.exits.join(", ")
             ));
         }
+        o.push_str("allocations after warm-up (frame thread; iceoryx2 0.10 allocates one block per sample loan):");
+        for p in &self.processes {
+            if p.counting_since_frame == 0 {
+                o.push_str(&format!(" {} not warm;", p.name));
+            } else {
+                o.push_str(&format!(
+                    " {} {} ({} loans, {} own);",
+                    p.name,
+                    p.allocations_after_warmup,
+                    p.iceoryx2_loans_after_warmup,
+                    p.own_allocations_after_warmup
+                ));
+            }
+        }
+        o.push('\n');
         o.push_str("deadline misses per link:");
         for link in &self.links {
             o.push_str(&format!(

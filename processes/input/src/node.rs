@@ -145,6 +145,8 @@ impl InputNode {
         s.late_notifies = self.publ.late_notifies();
         s.last_latency_ns = published.saturating_sub(tick.scheduled_ns);
         s.max_latency_ns = s.max_latency_ns.max(s.last_latency_ns);
+        let compute_ns = published.saturating_sub(tick.now_ns);
+        self.started.status.tick_timing(tick.late_ns, compute_ns);
         self.started.status.set_state(if finished {
             ProcessState::Finished
         } else {

@@ -145,9 +145,15 @@ impl KinematicsNode {
         let published = self
             .legs_pub
             .publish(self.last.seq, self.last.origin_time_ns, legs)?;
-        if cmd.is_some() {
+        if let Some(f) = &cmd {
             self.stats
                 .published(&mut self.started, self.last.origin_time_ns, woke, published);
+            self.started.status.frame_timing(
+                f.header.seq,
+                woke.saturating_sub(f.header.publish_time_ns),
+                published.saturating_sub(woke),
+                published,
+            );
             self.started.status.set_state(ProcessState::Running);
         } else if missed > 0 {
             self.started.status.set_state(ProcessState::Starved);

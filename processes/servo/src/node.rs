@@ -140,9 +140,15 @@ impl ServoNode {
         let published = self
             .publ
             .publish(self.last.seq, self.last.origin_time_ns, sent)?;
-        if cmd.as_ref().is_some_and(|c| c.fresh) {
+        if let Some(c) = cmd.as_ref().filter(|c| c.fresh) {
             self.stats
                 .published(&mut self.started, self.last.origin_time_ns, woke, published);
+            self.started.status.frame_timing(
+                c.header.seq,
+                woke.saturating_sub(c.header.publish_time_ns),
+                published.saturating_sub(woke),
+                published,
+            );
             self.started.status.set_state(ProcessState::Running);
         }
         if self.link.poll(monotonic_ns()) > 0 {
