@@ -6,7 +6,7 @@
 //! polled by monitors, so they have no event service.
 //!
 //! The reporter also keeps the process's frame timing
-//! ([`StageTiming`](hexacue_common::timing::StageTiming), published with the
+//! ([`StageTiming`], published with the
 //! status on `timing/<name>`) and, after [`WARMUP_FRAMES`], the allocations
 //! the frame thread makes (the counting allocator) next to the iceoryx2
 //! loans in the same span ([`crate::ports::loans`]).
