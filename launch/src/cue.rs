@@ -43,6 +43,84 @@ pub fn table_of(records: &[FrameRecord]) -> Table {
     t
 }
 
+/// The columns the cue scores read ([`motions`], [`workspace`]).
+pub const CUE_COLUMNS: [&str; 18] = [
+    "f_x",
+    "f_y",
+    "f_z",
+    "w_x",
+    "w_y",
+    "w_z",
+    "pf_x",
+    "pf_y",
+    "pf_z",
+    "roll_rad",
+    "pitch_rad",
+    "yaw_rad",
+    "leg1_m",
+    "leg2_m",
+    "leg3_m",
+    "leg4_m",
+    "leg5_m",
+    "leg6_m",
+];
+
+/// Keeps, frame by frame, only the [`CUE_COLUMNS`] of a ride (144 bytes a
+/// frame instead of the whole [`FrameRecord`]: a 1-hour ride is 26 MB, not
+/// 280 MB), for [`scores_of`] at the end.
+#[derive(Debug, Default)]
+pub struct CueColumns {
+    cols: [Vec<f64>; 18],
+}
+
+impl CueColumns {
+    /// Room for `frames` frames.
+    pub fn with_capacity(frames: usize) -> CueColumns {
+        CueColumns {
+            cols: std::array::from_fn(|_| Vec::with_capacity(frames)),
+        }
+    }
+
+    /// Keep one frame.
+    pub fn push(&mut self, r: &FrameRecord) {
+        let m = &r.motion;
+        let w = &r.washout;
+        let p = &w.pose;
+        let v = [
+            m.specific_force_mps2[0],
+            m.specific_force_mps2[1],
+            m.specific_force_mps2[2],
+            m.angular_velocity_rad_s[0],
+            m.angular_velocity_rad_s[1],
+            m.angular_velocity_rad_s[2],
+            w.platform_specific_force_mps2[0],
+            w.platform_specific_force_mps2[1],
+            w.platform_specific_force_mps2[2],
+            p.roll_rad,
+            p.pitch_rad,
+            p.yaw_rad,
+            r.legs_m[0],
+            r.legs_m[1],
+            r.legs_m[2],
+            r.legs_m[3],
+            r.legs_m[4],
+            r.legs_m[5],
+        ];
+        for (c, x) in self.cols.iter_mut().zip(v) {
+            c.push(x);
+        }
+    }
+
+    /// The frame table of those columns.
+    pub fn into_table(self) -> Table {
+        let mut t = Table::default();
+        for (name, c) in CUE_COLUMNS.iter().zip(self.cols) {
+            t.set(name, c);
+        }
+        t
+    }
+}
+
 fn col(t: &Table, name: &str) -> Result<Vec<f64>> {
     t.col(name)
         .map(|c| {

@@ -60,6 +60,8 @@ impl ControlServer {
     ) -> Result<usize, RuntimeError> {
         let mut n = 0;
         while let Some(active) = self.server.receive().map_err(RuntimeError::receive)? {
+            // iceoryx2 0.10 allocates an `Arc` per received request.
+            crate::ports::note_loan();
             let cmd = ControlCommand::from_code(active.payload().command);
             let response = handle(cmd);
             // A client that gave up is no error of ours.

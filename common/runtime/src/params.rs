@@ -63,6 +63,8 @@ impl ParamServer {
     ) -> Result<usize, RuntimeError> {
         let mut n = 0;
         while let Some(active) = self.server.receive().map_err(RuntimeError::receive)? {
+            // iceoryx2 0.10 allocates an `Arc` per received request.
+            crate::ports::note_loan();
             let mut response = Box::<ParamResponse>::default();
             handle(active.payload(), &mut response);
             // A client that gave up is no error of ours.

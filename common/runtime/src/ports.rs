@@ -36,10 +36,12 @@ pub const MAX_PUBLISHERS: usize = 2;
 /// Nodes per service.
 pub const MAX_NODES: usize = 16;
 
-/// iceoryx2 sample loans of this process (frame and status samples,
-/// control and parameter responses): iceoryx2 0.10 allocates one small
-/// block per loan, so the allocation counts of a process are judged against
-/// this ([`loans`]).
+/// iceoryx2 operations of this process that allocate inside iceoryx2 0.10:
+/// every sample loan (frame, status and timing samples, control and
+/// parameter responses: `ChunkMutSharedState::new` wraps the sample's state
+/// in an `Rc`) and every request a server receives (`Server::receive` makes
+/// an `Arc` loan counter). The allocation counts of a process are judged
+/// against this ([`loans`]).
 static LOANS: AtomicU64 = AtomicU64::new(0);
 
 /// Count one iceoryx2 loan (every `loan_uninit`/`send_copy` of ours).
@@ -77,6 +79,18 @@ fn open_pubsub<T: Topic>(
     iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, FrameHeader>,
     RuntimeError,
 > {
+    open_pubsub_sized(graph, suffix, history, MONITOR_BUFFER)
+}
+
+fn open_pubsub_sized<T: Topic>(
+    graph: &Graph,
+    suffix: &str,
+    history: usize,
+    max_buffer: usize,
+) -> Result<
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, FrameHeader>,
+    RuntimeError,
+> {
     let name = graph.service_name(suffix)?;
     graph
         .node()
@@ -84,7 +98,7 @@ fn open_pubsub<T: Topic>(
         .publish_subscribe::<T>()
         .user_header::<FrameHeader>()
         .history_size(history)
-        .subscriber_max_buffer_size(MONITOR_BUFFER)
+        .subscriber_max_buffer_size(max_buffer)
         .enable_safe_overflow(true)
         .max_publishers(MAX_PUBLISHERS)
         .max_subscribers(MAX_SUBSCRIBERS)
@@ -153,6 +167,26 @@ impl<T: Topic> FramePublisher<T> {
         Ok(FramePublisher {
             publisher,
             notifier,
+            sent: 0,
+            late_notifies: 0,
+            notify_errors: 0,
+        })
+    }
+
+    /// Publisher of a "newest only" topic on `suffix` (history 1, every
+    /// subscriber keeps one sample, no notification): a large sample that
+    /// monitors poll, such as a process's timing, with a small data segment.
+    /// Subscribers open it with [`FrameSubscriber::create_latest_only`].
+    pub fn create_latest_only(graph: &Graph, suffix: &str) -> Result<Self, RuntimeError> {
+        let service = open_pubsub_sized::<T>(graph, suffix, 1, 1)?;
+        let publisher = service
+            .publisher_builder()
+            .max_loaned_samples(1)
+            .create()
+            .map_err(|e| RuntimeError::setup(format!("create publisher on {suffix}"), e))?;
+        Ok(FramePublisher {
+            publisher,
+            notifier: None,
             sent: 0,
             late_notifies: 0,
             notify_errors: 0,
@@ -312,6 +346,25 @@ impl<T: Topic> FrameSubscriber<T> {
         Ok(FrameSubscriber {
             subscriber,
             listener,
+            last_seq: None,
+            received: 0,
+            lost: 0,
+            waits: core::cell::Cell::new(WaitStats::default()),
+            stall_threshold_ns: DEFAULT_STALL_THRESHOLD_NS,
+        })
+    }
+
+    /// Subscriber of a "newest only" topic ([`FramePublisher::create_latest_only`]).
+    pub fn create_latest_only(graph: &Graph, suffix: &str) -> Result<Self, RuntimeError> {
+        let service = open_pubsub_sized::<T>(graph, suffix, 1, 1)?;
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(1)
+            .create()
+            .map_err(|e| RuntimeError::setup(format!("create subscriber on {suffix}"), e))?;
+        Ok(FrameSubscriber {
+            subscriber,
+            listener: None,
             last_seq: None,
             received: 0,
             lost: 0,

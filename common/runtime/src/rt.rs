@@ -35,8 +35,28 @@ impl WarnOnce {
 }
 
 /// Lock all current and future pages in memory (no page faults in the loop).
+/// Every mapped page is faulted in at once: the whole executable and every
+/// shared-memory segment a process maps become resident (≈ 25–45 MiB per
+/// process of the graph).
 pub fn lock_memory() -> Result<(), Errno> {
     mlockall(MlockAllFlags::MCL_CURRENT | MlockAllFlags::MCL_FUTURE)
+}
+
+/// Lock every page of the process once it is touched
+/// (`MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT`): nothing that was resident is
+/// ever paged out, and pages are not faulted in ahead of use, so a process
+/// keeps only what it uses resident. What the frame loop touches is
+/// touched in warm-up (the stack by [`prefault_stack`]); `hexacue bench
+/// jitter` reports the page faults during the measurement.
+#[allow(unsafe_code)]
+pub fn lock_memory_on_fault() -> Result<(), Errno> {
+    // SAFETY: mlockall takes only flags and touches no memory of ours.
+    let rc = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE | libc::MCL_ONFAULT) };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(Errno::last())
+    }
 }
 
 /// Stack a process pre-faults at start: far more than any frame uses.
@@ -112,7 +132,9 @@ pub struct RtRequest {
     pub priority: Option<u8>,
     /// CPUs to pin to; empty leaves the affinity alone.
     pub cpus: Vec<usize>,
-    /// Lock memory.
+    /// Lock memory: on fault ([`lock_memory_on_fault`]), or every mapped
+    /// page at once ([`lock_memory`]) when the environment variable
+    /// `HEXACUE_MLOCKALL_ALL` is set.
     pub mlockall: bool,
 }
 
@@ -130,7 +152,12 @@ impl RtRequest {
             }
         }
         if self.mlockall {
-            match lock_memory() {
+            let lock = if std::env::var_os("HEXACUE_MLOCKALL_ALL").is_some() {
+                lock_memory()
+            } else {
+                lock_memory_on_fault()
+            };
+            match lock {
                 Ok(()) => {
                     prefault_stack();
                 }

@@ -50,8 +50,7 @@ impl StatusReporter {
     ) -> Result<Self, RuntimeError> {
         let publisher =
             FramePublisher::create_named(graph, &status_service(graph.name()), 1, None)?;
-        let timing_pub =
-            FramePublisher::create_named(graph, &timing_service(graph.name()), 1, None)?;
+        let timing_pub = FramePublisher::create_latest_only(graph, &timing_service(graph.name()))?;
         let status = ProcessStatus {
             stage: stage.code(),
             state: ProcessState::Starting.code(),

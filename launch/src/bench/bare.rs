@@ -96,12 +96,8 @@ pub fn run(a: &BareArgs) -> Result<()> {
     let graph = Graph::join(&a.prefix, &bare_name(i))?;
     let mut publ =
         FramePublisher::<BareFrame>::create_named(&graph, &bare_topic(i), 0, Some(DEADLINE_NS))?;
-    let mut timing_pub = FramePublisher::<StageTiming>::create_named(
-        &graph,
-        &timing_service(&bare_name(i)),
-        1,
-        None,
-    )?;
+    let mut timing_pub =
+        FramePublisher::<StageTiming>::create_latest_only(&graph, &timing_service(&bare_name(i)))?;
     let mut rec = TimingRecorder::default();
     let payload = BareFrame {
         data: [i as f64; 13],

@@ -614,6 +614,8 @@ mod tests {
         a.placement = Placement::File;
         a.priority = None;
         let (_, slots, _, _) = launch_text(&a).expect("default file");
-        assert!(slots.iter().all(|s| s.cpus == vec![1] && s.priority == 80));
+        assert!(slots.iter().all(|s| s.cpus == vec![1]));
+        let prios: Vec<u8> = slots.iter().map(|s| s.priority).collect();
+        assert_eq!(prios, vec![80, 81, 82, 83, 84]);
     }
 }

@@ -33,6 +33,10 @@ pub struct Memory {
     pub shmem_kib: u64,
     /// Size of its `/dev/shm` mappings (the iceoryx2 segments it mapped).
     pub shm_mapped_kib: u64,
+    /// Minor page faults while it was observed (from the first sample on).
+    pub minor_faults: u64,
+    /// Major page faults while it was observed.
+    pub major_faults: u64,
 }
 
 impl Memory {
@@ -43,6 +47,8 @@ impl Memory {
             anon_kib: self.anon_kib.max(o.anon_kib),
             shmem_kib: self.shmem_kib.max(o.shmem_kib),
             shm_mapped_kib: self.shm_mapped_kib.max(o.shm_mapped_kib),
+            minor_faults: self.minor_faults.max(o.minor_faults),
+            major_faults: self.major_faults.max(o.major_faults),
         }
     }
 
@@ -70,7 +76,20 @@ impl Memory {
                 Some((b - a) / 1024)
             })
             .sum();
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+        // After "(comm)": state ppid pgrp session tty tpgid flags minflt cminflt majflt.
+        let after: Vec<&str> = stat
+            .rsplit_once(')')
+            .map_or(Vec::new(), |(_, r)| r.split_whitespace().collect());
+        let num = |k: usize| {
+            after
+                .get(k)
+                .and_then(|v| v.parse::<u64>().ok())
+                .unwrap_or(0)
+        };
         Some(Memory {
+            minor_faults: num(7),
+            major_faults: num(9),
             rss_kib: field("VmRSS:"),
             hwm_kib: field("VmHWM:"),
             anon_kib: field("RssAnon:"),
@@ -134,8 +153,10 @@ pub struct Observed {
     /// The bare chain.
     pub bare: ChainSeen,
     /// Memory per process name (`hexacue-<stage>`, `hexacue-bare<i>`,
-    /// `hexacue` for the launcher, `hexacue-bench` for this observer).
+    /// `launcher`, `hexacue-bench` for this observer); the fault counts are
+    /// those since the first sample.
     pub memory: BTreeMap<String, Memory>,
+    first_faults: BTreeMap<String, (u64, u64)>,
 }
 
 struct ChainSubs<A: Topic, B: Topic> {
@@ -181,12 +202,9 @@ fn timing_subs(graph: &Graph, names: &[String]) -> Result<Vec<FrameSubscriber<St
     names
         .iter()
         .map(|n| {
-            Ok(FrameSubscriber::<StageTiming>::create_named(
+            Ok(FrameSubscriber::<StageTiming>::create_latest_only(
                 graph,
                 &timing_service(n),
-                1,
-                1,
-                None,
             )?)
         })
         .collect()
@@ -299,7 +317,14 @@ impl Observer {
                     if name.is_empty() {
                         continue;
                     }
-                    if let Some(m) = Memory::of(pid) {
+                    if let Some(mut m) = Memory::of(pid) {
+                        let (f0, j0) = *self
+                            .seen
+                            .first_faults
+                            .entry(name.clone())
+                            .or_insert((m.minor_faults, m.major_faults));
+                        m.minor_faults = m.minor_faults.saturating_sub(f0);
+                        m.major_faults = m.major_faults.saturating_sub(j0);
                         let e = self.seen.memory.entry(name).or_default();
                         *e = e.max(m);
                     }

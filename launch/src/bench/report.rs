@@ -439,7 +439,7 @@ impl Report {
         for (label, c) in chains {
             let _ = writeln!(
                 o,
-                "\n{label:<11} |interval − 20 ms| p50/p99/p99.9/max | wake after upstream p50/p99/p99.9/max | compute p50/p99/p99.9/max (µs) | misses | allocs/loans | RSS/anon/shm MiB"
+                "\n{label:<11} |interval − 20 ms| p50/p99/p99.9/max | wake after upstream p50/p99/p99.9/max | compute p50/p99/p99.9/max (µs) | misses | allocs/loans | RSS/anon/shm MiB, page faults"
             );
             for r in &c.stages {
                 let misses = match (r.deadline_misses, r.feedback_misses) {
@@ -453,10 +453,11 @@ impl Report {
                 };
                 let mem = r.memory.map_or("-".into(), |m| {
                     format!(
-                        "{:.1}/{:.1}/{:.1}",
+                        "{:.1}/{:.1}/{:.1}, {} faults",
                         m.rss_kib as f64 / 1024.0,
                         m.anon_kib as f64 / 1024.0,
-                        m.shmem_kib as f64 / 1024.0
+                        m.shmem_kib as f64 / 1024.0,
+                        m.minor_faults + m.major_faults
                     )
                 });
                 let _ = writeln!(

@@ -131,6 +131,33 @@ pub const SERVO_COLUMNS: &[ServoColumn] = &[
 pub struct CsvWriter<W: Write> {
     out: W,
     servo: bool,
+    line: Vec<u8>,
+}
+
+/// Append `v` as `{}` formats it (shortest round-trip), with a fast path for
+/// whole numbers (codes, states, zeros), which print like integers.
+fn put(line: &mut Vec<u8>, v: f64) {
+    if v.fract() == 0.0 && v.abs() < 1e15 && !(v == 0.0 && v.is_sign_negative()) {
+        let mut n = v as i64;
+        if n < 0 {
+            line.push(b'-');
+            n = -n;
+        }
+        let mut digits = [0u8; 20];
+        let mut k = digits.len();
+        loop {
+            k -= 1;
+            digits[k] = b'0' + (n % 10) as u8;
+            n /= 10;
+            if n == 0 {
+                break;
+            }
+        }
+        line.extend_from_slice(&digits[k..]);
+    } else {
+        // Writing into a Vec cannot fail.
+        let _ = write!(line, "{v}");
+    }
 }
 
 impl<W: Write> CsvWriter<W> {
@@ -141,29 +168,73 @@ impl<W: Write> CsvWriter<W> {
             names.extend(SERVO_COLUMNS.iter().map(|c| c.0));
         }
         writeln!(out, "{}", names.join(","))?;
-        Ok(CsvWriter { out, servo })
+        Ok(CsvWriter {
+            out,
+            servo,
+            line: Vec::with_capacity(4096),
+        })
     }
 
     /// Write one frame (shortest round-trip float formatting: deterministic).
     pub fn row(&mut self, r: &FrameRecord) -> std::io::Result<()> {
+        let line = &mut self.line;
+        line.clear();
         for (i, (_, get)) in COLUMNS.iter().enumerate() {
             if i > 0 {
-                self.out.write_all(b",")?;
+                line.push(b',');
             }
-            write!(self.out, "{}", get(r))?;
+            put(line, get(r));
         }
         if self.servo {
             let s = r.servo.unwrap_or_default();
             for (_, get) in SERVO_COLUMNS {
-                write!(self.out, ",{}", get(&s))?;
+                line.push(b',');
+                put(line, get(&s));
             }
         }
-        self.out.write_all(b"\n")
+        line.push(b'\n');
+        self.out.write_all(line)
     }
 
     /// Flush and give back the writer.
     pub fn finish(mut self) -> std::io::Result<W> {
         self.out.flush()?;
         Ok(self.out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::put;
+
+    #[test]
+    fn the_fast_path_prints_like_display() {
+        for v in [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            7.0,
+            123456789.0,
+            -98765.0,
+            0.5,
+            -1.25e-7,
+            1e15,
+            3e20,
+            1e300,
+            f64::NAN,
+            f64::INFINITY,
+            -f64::INFINITY,
+            0.1 + 0.2,
+            4503599627370496.0,
+        ] {
+            let mut line = Vec::new();
+            put(&mut line, v);
+            assert_eq!(
+                String::from_utf8(line).expect("ascii"),
+                format!("{v}"),
+                "{v:?}"
+            );
+        }
     }
 }

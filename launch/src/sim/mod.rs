@@ -154,14 +154,17 @@ pub fn run(cfg: &Config, args: &SimArgs) -> Result<i32> {
         None => None,
     };
     let started = Instant::now();
-    let mut records = Vec::with_capacity(frames as usize);
+    // Only the columns the cue scores need are kept, not every record: a
+    // long ride's records would grow to hundreds of MB and page faults on
+    // fresh memory made each frame dearer the longer the ride.
+    let mut cue = crate::cue::CueColumns::with_capacity(frames as usize);
     for _ in 0..frames {
         let r = chain.step();
         summary.add(&r);
         if let Some(w) = csv.as_mut() {
             w.row(&r).context("writing the CSV")?;
         }
-        records.push(r);
+        cue.push(&r);
     }
     if let Some(w) = csv {
         w.finish().context("writing the CSV")?;
@@ -177,7 +180,7 @@ pub fn run(cfg: &Config, args: &SimArgs) -> Result<i32> {
             b.status().falls
         );
     }
-    let scores = crate::cue::scores_of(&crate::cue::table_of(&records), cfg)?;
+    let scores = crate::cue::scores_of(&cue.into_table(), cfg)?;
     print!("{}", crate::cue::describe(&scores));
     let simulated = frames as f64 * FRAME_PERIOD_S;
     println!(
