@@ -2,8 +2,9 @@
 //! simulator and its chain (`sim`, `chain`), the cue-quality table
 //! (`cue`), the launcher with fault programs (`launcher`), the process
 //! graph (`graph`), the recorder and live parameters (`recorder`, with the
-//! spec-only MCAP reader `mcap_spec`).
+//! spec-only MCAP reader `mcap_spec`), the timing benchmark (`bench`).
 
+mod bench;
 mod chain;
 mod cli;
 mod cue;

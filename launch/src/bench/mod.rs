@@ -494,7 +494,7 @@ fn jitter(args: &JitterArgs, global: &GlobalArgs) -> Result<i32> {
     );
     // The graph, through the launcher; it ends itself after --duration
     // plus the time the observer needs to see the baselines through.
-    let run_s = args.duration + 1.5;
+    let run_s = args.duration + 0.6;
     let mut cmd = Command::new("/proc/self/exe");
     cmd.arg("run")
         .arg(&launch_path)

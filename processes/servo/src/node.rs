@@ -2,7 +2,9 @@
 //!
 //! The physics runs in wall-clock time: every wake-up advances the drives by
 //! exactly the time elapsed since the previous one (62.5 µs substeps, the
-//! remainder carried), then publishes the feedback. It wakes on each leg
+//! remainder carried), then publishes the feedback; between two commands
+//! one extra wake-up catches the physics up ([`PRE_ADVANCE_NS`]), so the
+//! command's own wake-up has only a few ms of physics left to compute. It wakes on each leg
 //! command and otherwise at least once per frame, so it keeps running when
 //! commands stop — the drives' own command watchdog then quick-stops them.
 //! The platform starts where a previous servo of the graph left it (the
@@ -20,7 +22,7 @@ use hexacue_common::wire::{
 use hexacue_kinematics::StewartPlatform;
 use hexacue_runtime::deadline::LinkDeadline;
 use hexacue_runtime::memory::read_servo;
-use hexacue_runtime::ports::{FramePublisher, FrameSubscriber};
+use hexacue_runtime::ports::{FramePublisher, FrameSubscriber, Woken};
 use hexacue_runtime::process::{start, ProcessArgs, Started};
 use hexacue_runtime::stage::FrameStats;
 use hexacue_runtime::time::monotonic_ns;
@@ -39,6 +41,15 @@ pub struct NodeArgs {
 /// Longest physics step taken at once after a stall, s.
 const MAX_ADVANCE_S: f64 = 0.5;
 
+/// While frames flow, the drives' physics is caught up once between two
+/// commands, this long after the previous step (the socket timeout rounds
+/// up to the kernel tick, 4 ms here, so the wake-up comes 12–16 ms after
+/// the last command, before the next is due): the physics is causal, so
+/// advancing the drives with the setpoint in force then is exactly what the
+/// next command's wake-up would compute first, and that wake-up, the
+/// critical path of the frame, is left with only the few ms since.
+pub const PRE_ADVANCE_NS: u64 = 12_000_000;
+
 /// The servo-emulator process: the drives and their ports.
 #[derive(Debug)]
 pub struct ServoNode {
@@ -51,6 +62,7 @@ pub struct ServoNode {
     stats: FrameStats,
     last: FrameHeader,
     last_step: u64,
+    pre_advanced: bool,
 }
 
 impl ServoNode {
@@ -95,6 +107,7 @@ impl ServoNode {
             stats: FrameStats::default(),
             last: FrameHeader::default(),
             last_step: monotonic_ns(),
+            pre_advanced: false,
         })
     }
 
@@ -106,7 +119,28 @@ impl ServoNode {
             .timeout_ns(now)
             .unwrap_or(FRAME_PERIOD_NS)
             .min(FRAME_PERIOD_NS);
-        self.sub.wait(Some(timeout))?;
+        // Catch the physics up between two commands ([`PRE_ADVANCE_NS`]).
+        let pre_at = self.last_step + PRE_ADVANCE_NS;
+        let early =
+            if self.link.is_up() && !self.pre_advanced && pre_at > now && pre_at - now < timeout {
+                Some(self.sub.wait(Some(pre_at - now))?)
+            } else {
+                None
+            };
+        match early {
+            Some(Woken::Timeout) => {
+                let t = monotonic_ns();
+                let elapsed_s = (t.saturating_sub(self.last_step) as f64 * 1e-9).min(MAX_ADVANCE_S);
+                self.last_step = t;
+                self.drives.advance(elapsed_s);
+                self.pre_advanced = true;
+                return Ok(());
+            }
+            Some(Woken::Notified) => {}
+            None => {
+                self.sub.wait(Some(timeout))?;
+            }
+        }
         let woke = monotonic_ns();
         // A leg command with a non-finite value is no command (counted as
         // rejected): the drives' watchdog sees the gap.
@@ -129,6 +163,7 @@ impl ServoNode {
             if c.fresh {
                 self.link.arrived(woke);
                 self.last = c.header;
+                self.pre_advanced = false;
             }
         }
         let feedback = self.drives.feedback();
