@@ -10,17 +10,20 @@
 #
 # Each process is `hexacue node <stage>` (it names itself hexacue-<stage>).
 # HEXACUE: the binary (default target/release/hexacue); PREFIX: graph prefix
-# (default "manual"); DURATION: seconds to ride; RT=1: SCHED_FIFO 80 on CPU 1
-# with mlockall, where permitted (each process warns once where not).
+# (default "manual"); DURATION: seconds to ride; RT=1: SCHED_FIFO on CPU 1
+# rising along the chain (input 80 ... servo 84, as launch/default.toml) with
+# mlockall, where permitted (each process warns once where not).
 set -euo pipefail
 
 HEXACUE=${HEXACUE:-target/release/hexacue}
 PREFIX=${PREFIX:-manual}
 DURATION=${DURATION:-20}
-RT_ARGS=()
-if [[ "${RT:-0}" == 1 ]]; then
-    RT_ARGS=(--rt-priority 80 --cpus 1 --mlockall)
-fi
+declare -A PRIO=([input]=80 [dynamics]=81 [washout]=82 [kinematics]=83 [servo]=84)
+rt_args() {
+    if [[ "${RT:-0}" == 1 ]]; then
+        echo --rt-priority "${PRIO[$1]}" --cpus 1 --mlockall
+    fi
+}
 
 declare -A PID=()
 STOP_ORDER=(input dynamics washout kinematics servo)
@@ -60,7 +63,8 @@ wait_ready() {
 start() {
     local name=$1
     shift
-    "$HEXACUE" node "$name" --prefix "$PREFIX" --log warn "${RT_ARGS[@]}" "$@" &
+    # shellcheck disable=SC2046
+    "$HEXACUE" node "$name" --prefix "$PREFIX" --log warn $(rt_args "$name") "$@" &
     PID[$name]=$!
     wait_ready "$name"
 }

@@ -298,3 +298,27 @@ pub fn describe(s: &CueScores) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_kept_columns_equal_the_full_table_and_give_the_same_scores() {
+        let cfg = Config::default();
+        let (records, _) = simulate(&cfg, "builtin:figure6").expect("ride");
+        let full = table_of(&records[..600]);
+        let mut kept = CueColumns::with_capacity(600);
+        for r in &records[..600] {
+            kept.push(r);
+        }
+        let kept = kept.into_table();
+        for name in CUE_COLUMNS {
+            assert_eq!(kept.col(name), full.col(name), "{name}");
+        }
+        let a = scores_of(&full, &cfg).expect("scores");
+        let b = scores_of(&kept, &cfg).expect("scores");
+        assert_eq!(a.sum_rms, b.sum_rms);
+        assert_eq!(a.workspace_peak, b.workspace_peak);
+    }
+}
