@@ -12,6 +12,7 @@
 //! replaces an unread one and nothing queues stale frames; monitors (the
 //! launcher, tests, `hexacue ctl`) may ask for a deeper buffer.
 
+use core::sync::atomic::{AtomicU64, Ordering};
 use core::time::Duration;
 
 use hexacue_common::wire::{FrameHeader, Topic};
@@ -34,6 +35,25 @@ pub const MAX_SUBSCRIBERS: usize = 8;
 pub const MAX_PUBLISHERS: usize = 2;
 /// Nodes per service.
 pub const MAX_NODES: usize = 16;
+
+/// iceoryx2 operations of this process that allocate inside iceoryx2 0.10:
+/// every sample loan (frame, status and timing samples, control and
+/// parameter responses: `ChunkMutSharedState::new` wraps the sample's state
+/// in an `Rc`) and every request a server receives (`Server::receive` makes
+/// an `Arc` loan counter). The allocation counts of a process are judged
+/// against this ([`loans`]).
+static LOANS: AtomicU64 = AtomicU64::new(0);
+
+/// Count one iceoryx2 loan (every `loan_uninit`/`send_copy` of ours).
+#[inline]
+pub fn note_loan() {
+    LOANS.fetch_add(1, Ordering::Relaxed);
+}
+
+/// iceoryx2 sample loans this process made so far.
+pub fn loans() -> u64 {
+    LOANS.load(Ordering::Relaxed)
+}
 
 /// One received sample: header and payload, copied out of shared memory.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,6 +79,18 @@ fn open_pubsub<T: Topic>(
     iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, FrameHeader>,
     RuntimeError,
 > {
+    open_pubsub_sized(graph, suffix, history, MONITOR_BUFFER)
+}
+
+fn open_pubsub_sized<T: Topic>(
+    graph: &Graph,
+    suffix: &str,
+    history: usize,
+    max_buffer: usize,
+) -> Result<
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, FrameHeader>,
+    RuntimeError,
+> {
     let name = graph.service_name(suffix)?;
     graph
         .node()
@@ -66,7 +98,7 @@ fn open_pubsub<T: Topic>(
         .publish_subscribe::<T>()
         .user_header::<FrameHeader>()
         .history_size(history)
-        .subscriber_max_buffer_size(MONITOR_BUFFER)
+        .subscriber_max_buffer_size(max_buffer)
         .enable_safe_overflow(true)
         .max_publishers(MAX_PUBLISHERS)
         .max_subscribers(MAX_SUBSCRIBERS)
@@ -141,6 +173,26 @@ impl<T: Topic> FramePublisher<T> {
         })
     }
 
+    /// Publisher of a "newest only" topic on `suffix` (history 1, every
+    /// subscriber keeps one sample, no notification): a large sample that
+    /// monitors poll, such as a process's timing, with a small data segment.
+    /// Subscribers open it with [`FrameSubscriber::create_latest_only`].
+    pub fn create_latest_only(graph: &Graph, suffix: &str) -> Result<Self, RuntimeError> {
+        let service = open_pubsub_sized::<T>(graph, suffix, 1, 1)?;
+        let publisher = service
+            .publisher_builder()
+            .max_loaned_samples(1)
+            .create()
+            .map_err(|e| RuntimeError::setup(format!("create publisher on {suffix}"), e))?;
+        Ok(FramePublisher {
+            publisher,
+            notifier: None,
+            sent: 0,
+            late_notifies: 0,
+            notify_errors: 0,
+        })
+    }
+
     /// Loan a sample, write `value` into shared memory, stamp the header
     /// (`seq`, `origin_time_ns`, publish time = now), send, notify. Returns
     /// the publish time. No allocation, no lock.
@@ -150,6 +202,7 @@ impl<T: Topic> FramePublisher<T> {
         origin_time_ns: u64,
         value: T,
     ) -> Result<u64, RuntimeError> {
+        note_loan();
         let mut sample = self.publisher.loan_uninit().map_err(RuntimeError::send)?;
         let now = monotonic_ns();
         *sample.user_header_mut() = FrameHeader {
@@ -163,6 +216,7 @@ impl<T: Topic> FramePublisher<T> {
 
     /// Publish as the origin of a frame: origin time = publish time = now.
     pub fn publish_origin(&mut self, seq: u64, value: T) -> Result<u64, RuntimeError> {
+        note_loan();
         let mut sample = self.publisher.loan_uninit().map_err(RuntimeError::send)?;
         let now = monotonic_ns();
         *sample.user_header_mut() = FrameHeader {
@@ -292,6 +346,25 @@ impl<T: Topic> FrameSubscriber<T> {
         Ok(FrameSubscriber {
             subscriber,
             listener,
+            last_seq: None,
+            received: 0,
+            lost: 0,
+            waits: core::cell::Cell::new(WaitStats::default()),
+            stall_threshold_ns: DEFAULT_STALL_THRESHOLD_NS,
+        })
+    }
+
+    /// Subscriber of a "newest only" topic ([`FramePublisher::create_latest_only`]).
+    pub fn create_latest_only(graph: &Graph, suffix: &str) -> Result<Self, RuntimeError> {
+        let service = open_pubsub_sized::<T>(graph, suffix, 1, 1)?;
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(1)
+            .create()
+            .map_err(|e| RuntimeError::setup(format!("create subscriber on {suffix}"), e))?;
+        Ok(FrameSubscriber {
+            subscriber,
+            listener: None,
             last_seq: None,
             received: 0,
             lost: 0,
