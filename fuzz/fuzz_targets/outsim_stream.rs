@@ -1,16 +1,16 @@
 //! A stream of arbitrary datagrams (each prefixed by a length byte and a
-//! "new frame" bit) through the parser and the motion guard: the output is
+//! "new frame" bit) through the parser and the telemetry guard: the output is
 //! always finite and never steps by more than the configured slew limit.
 #![no_main]
 
-use hexacue_input::source::{GuardConfig, MotionGuard, OutSimPacket, SourceCounters};
+use hexacue_input::source::{GuardConfig, TelemetryGuard, OutSimPacket, SourceCounters};
 use libfuzzer_sys::fuzz_target;
 
 const FRAME_NS: u64 = 20_000_000;
 
 fuzz_target!(|data: &[u8]| {
     let cfg = GuardConfig::default();
-    let mut guard = MotionGuard::new(cfg);
+    let mut guard = TelemetryGuard::new(cfg);
     let mut c = SourceCounters::default();
     let mut now = 0u64;
     let mut last = guard.frame(now, &mut c).0;

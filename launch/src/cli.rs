@@ -106,6 +106,9 @@ pub enum NodeCommand {
     Servo(hexacue_servo::node::NodeArgs),
     /// The recorder: every topic into MCAP files (not in the frame path).
     Recorder(hexacue_recorder::node::NodeArgs),
+    /// The visual-system link: vehicle and platform pose datagrams over UDP
+    /// (not in the frame path).
+    Visual(hexacue_visual::node::NodeArgs),
 }
 
 impl NodeCommand {
@@ -118,6 +121,7 @@ impl NodeCommand {
             NodeCommand::Kinematics(_) => StageKind::Kinematics,
             NodeCommand::Servo(_) => StageKind::Servo,
             NodeCommand::Recorder(_) => StageKind::Recorder,
+            NodeCommand::Visual(_) => StageKind::Visual,
         }
     }
 
@@ -130,6 +134,7 @@ impl NodeCommand {
             NodeCommand::Kinematics(a) => hexacue_kinematics::node::run(cfg, &a),
             NodeCommand::Servo(a) => hexacue_servo::node::run(cfg, &a),
             NodeCommand::Recorder(a) => hexacue_recorder::node::run(cfg, &a),
+            NodeCommand::Visual(a) => hexacue_visual::node::run(cfg, &a),
         }
     }
 

@@ -29,6 +29,8 @@ pub fn code(e: &anyhow::Error) -> i32 {
             || c.is::<UsageError>()
             || c.is::<ScenarioError>()
             || c.is::<LaunchError>()
+            || c.downcast_ref::<hexacue_input::source::SourceError>()
+                .is_some_and(hexacue_input::source::SourceError::is_usage)
             || c.downcast_ref::<RuntimeError>()
                 .is_some_and(RuntimeError::is_usage)
     });

@@ -496,6 +496,53 @@ impl GraphEvent {
     }
 }
 
+/// Number of rejection reasons in [`InputSourceState::rejected`] (the
+/// input crate's `RejectReason`, in its index order).
+pub const INPUT_REJECT_REASONS: usize = 10;
+/// Number of anomalies in [`InputSourceState::anomalies`] (the input
+/// crate's `Anomaly`, in its index order).
+pub const INPUT_ANOMALIES: usize = 8;
+
+/// What the input reader's source did in one frame: its flags and its
+/// counters so far. Published by the input process on `input_source` once
+/// per frame, after the frame's data sample and with the same `seq` (no
+/// notification, history 1: a polled topic for monitors and the recorder).
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
+#[type_name("hexacue::InputSourceState.v1")]
+#[repr(C)]
+pub struct InputSourceState {
+    /// Which source: 1 scenario, 2 joystick, 3 outsim.
+    pub source: u32,
+    /// The frame's flags (`hexacue_input::source::SourceFlags` bits:
+    /// no-signal 1, device-lost 2, neutral 4, stale 8, holding 16, resync
+    /// 32, blending 64, rate-limited 128, ended 256).
+    pub flags: u32,
+    /// Inputs (events, datagrams) accepted so far.
+    pub accepted: u64,
+    /// Inputs rejected so far, by reason (too-short, oversized,
+    /// wrong-length, wrong-version, wrong-id, non-finite, out-of-range,
+    /// sender, event-type, button-value).
+    pub rejected: [u64; INPUT_REJECT_REASONS],
+    /// Game nonsense seen so far, by kind (frozen, time-stopped,
+    /// time-backwards, time-jump, all-zero, teleport, velocity-jump,
+    /// timeout).
+    pub anomalies: [u64; INPUT_ANOMALIES],
+    /// Times the device or the telemetry was lost.
+    pub lost: u64,
+    /// Successful re-opens of a lost device.
+    pub reopens: u64,
+    /// Failed open attempts.
+    pub open_failures: u64,
+    /// Read errors other than "would block".
+    pub read_errors: u64,
+}
+
+impl Topic for InputSourceState {
+    const SERVICE: &'static str = "input_source";
+}
+
 /// Periodic status of one process, published on `<prefix>/status/<name>`
 /// (see [`status_service`]): every few frames, at once on a state change and
 /// on every deadline miss.
@@ -586,6 +633,9 @@ pub enum StageKind {
     Servo = 5,
     /// The recorder (a consumer only, not in the frame path).
     Recorder = 6,
+    /// The visual-system link: vehicle and platform pose datagrams over UDP
+    /// (a consumer only, not in the frame path).
+    Visual = 7,
 }
 
 /// Lifecycle state of a process (the `state` of [`ProcessStatus`]).
@@ -697,7 +747,8 @@ wire_enum_codes!(
     Washout = "washout",
     Kinematics = "kinematics",
     Servo = "servo",
-    Recorder = "recorder"
+    Recorder = "recorder",
+    Visual = "visual"
 );
 wire_enum_codes!(
     ProcessState,

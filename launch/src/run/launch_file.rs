@@ -128,7 +128,7 @@ pub struct ProcessSection {
     /// Unique name: node name and status topic.
     pub name: String,
     /// A built-in stage (`input`, `dynamics`, `washout`, `kinematics`,
-    /// `servo`, `recorder`), run as `hexacue node <stage>` from the launcher's own
+    /// `servo`, `recorder`, `visual`), run as `hexacue node <stage>` from the launcher's own
     /// executable. Exactly one of `stage` and `program`.
     #[serde(default)]
     pub stage: Option<String>,
@@ -403,7 +403,7 @@ impl Launch {
                     invalid(
                         format!("process[{i}].stage"),
                         format!("{stage:?}"),
-                        "one of input, dynamics, washout, kinematics, servo, recorder",
+                        "one of input, dynamics, washout, kinematics, servo, recorder, visual",
                     )
                 })?),
                 (None, Some(program)) => {
@@ -549,6 +549,7 @@ mod tests {
             names,
             [
                 "recorder",
+                "visual",
                 "servo",
                 "kinematics",
                 "washout",

@@ -38,6 +38,7 @@ use hexacue_runtime::time::monotonic_ns;
 use crate::cli::{GlobalArgs, NodeCommand};
 use children::{Common, Managed};
 use hexacue_common::UsageError;
+use hexacue_input::source::OutputKind;
 use inject::{FaultKind, Injection};
 use launch_file::{Executable, Launch, ReadyWhen};
 use monitor::Monitor;
@@ -192,15 +193,19 @@ pub fn run_command(args: RunArgs, config: &GlobalArgs) -> Result<i32> {
             return Err(UsageError(format!("--duration {d}: a positive number of seconds")).into());
         }
     }
+    let mut input_kind = None;
     for p in &launch.processes {
         let file = p.config.as_deref().or(config.config.as_deref());
         let sets: Vec<String> = config.sets.iter().chain(&p.section.sets).cloned().collect();
         let cfg = Config::load(file, &sets)
             .with_context(|| format!("config of process `{}`", p.section.name))?;
         if let Executable::Stage(stage) = p.exe {
-            check_stage_args(&p.section.name, stage, &p.section.args, &cfg)?;
+            if let Some(k) = check_stage_args(&p.section.name, stage, &p.section.args, &cfg)? {
+                input_kind = Some((p.section.name.clone(), k));
+            }
         }
     }
+    check_input_fits_graph(&launch, input_kind.as_ref())?;
     let mut stop = StopSignal::install()?;
     iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Warn);
     let census = cleanup_dead_nodes(&prefix)?;
@@ -259,6 +264,9 @@ pub fn run_command(args: RunArgs, config: &GlobalArgs) -> Result<i32> {
         .supervisor
         .recovery;
     let mut monitor = Monitor::new(&prefix, &names, start_ns, recovery)?;
+    if matches!(input_kind, Some((_, OutputKind::Motion))) {
+        monitor = monitor.input_publishes_motion()?;
+    }
     let mut procs: Vec<Managed> = launch.processes.iter().cloned().map(Managed::new).collect();
     eprintln!(
         "hexacue: graph `{prefix}` from {}: starting {}",
@@ -352,9 +360,51 @@ pub fn run_command(args: RunArgs, config: &GlobalArgs) -> Result<i32> {
     }
 }
 
+/// An input that publishes vehicle motion (OutSim, a motion scenario) needs
+/// a graph without the dynamics process, one that publishes driver input
+/// needs one with it (or with an external program in its place).
+fn check_input_fits_graph(launch: &Launch, input: Option<&(String, OutputKind)>) -> Result<()> {
+    let Some((name, kind)) = input else {
+        return Ok(());
+    };
+    let dynamics = launch
+        .processes
+        .iter()
+        .find(|p| p.exe == Executable::Stage(StageKind::Dynamics));
+    let external = launch
+        .processes
+        .iter()
+        .any(|p| !matches!(p.exe, Executable::Stage(_)));
+    match (kind, dynamics) {
+        (OutputKind::Motion, Some(d)) => Err(UsageError(format!(
+            "process `{name}` publishes vehicle motion (input.source = \"outsim\" or a \
+             vehicle-motion scenario), and so does process `{}` (stage dynamics): use a launch \
+             file without the dynamics, e.g. launch/outsim.toml, or input.source = \"scenario\" \
+             | \"joystick\" with a driver-input scenario",
+            d.section.name
+        ))
+        .into()),
+        (OutputKind::Driver, None) if !external => Err(UsageError(format!(
+            "process `{name}` publishes driver input (input.source = \"scenario\" or \
+             \"joystick\"), but the graph has no dynamics process to turn it into vehicle \
+             motion: add a `stage = \"dynamics\"` process, or set input.source = \"outsim\" \
+             (or a vehicle-motion scenario) for this launch file"
+        ))
+        .into()),
+        _ => Ok(()),
+    }
+}
+
 /// Refuse a built-in stage's `args` that `hexacue node <stage>` would
-/// refuse, before anything starts (and an input scenario that does not load).
-fn check_stage_args(name: &str, stage: StageKind, args: &[String], cfg: &Config) -> Result<()> {
+/// refuse, before anything starts (and an input source that cannot be set
+/// up: a scenario that does not load). For the input stage: what it
+/// publishes.
+fn check_stage_args(
+    name: &str,
+    stage: StageKind,
+    args: &[String],
+    cfg: &Config,
+) -> Result<Option<OutputKind>> {
     let node = NodeCommand::parse(stage, args).map_err(|e| {
         let msg = e.to_string();
         let first = msg
@@ -368,10 +418,16 @@ fn check_stage_args(name: &str, stage: StageKind, args: &[String], cfg: &Config)
         ))
     })?;
     if let NodeCommand::Input(a) = node {
-        hexacue_input::node::driver_scenario(&a.scenario, cfg)
-            .with_context(|| format!("process `{name}`: --scenario {}", a.scenario))?;
+        let cfg = a.effective_config(cfg.clone());
+        let kind = hexacue_input::node::output_kind(&cfg).with_context(|| {
+            format!(
+                "process `{name}`: input.scenario = {:?}",
+                cfg.input.scenario
+            )
+        })?;
+        return Ok(Some(kind));
     }
-    Ok(())
+    Ok(None)
 }
 
 fn start_all(
@@ -677,6 +733,10 @@ fn summarize(
             .collect(),
         rt_warnings,
         events: monitor.events.clone(),
+        input_source: monitor
+            .source_state
+            .as_ref()
+            .map(summary::InputSourceSummary::of),
     }
 }
 

@@ -12,7 +12,8 @@ use hexacue_common::config::graph::{Recovery, RecoveryConfig};
 use hexacue_common::wire::SupervisorFault;
 use hexacue_common::wire::{
     status_service, ControlCommand, ControlResponse, DriverInput, EventKind, GraphEvent,
-    ProcessStatus, ServoFeedback, StageKind, SupervisorState, Topic,
+    InputSourceState, ProcessStatus, ServoFeedback, StageKind, SupervisorState, Topic,
+    VehicleMotion,
 };
 use hexacue_runtime::control::ControlClient;
 use hexacue_runtime::graph::Graph;
@@ -61,6 +62,14 @@ pub struct Watched {
     stalls_seen: u64,
 }
 
+/// The input reader's data topic, on which the monitor counts its frames:
+/// driver input, or vehicle motion in a graph without dynamics.
+#[derive(Debug)]
+enum InputTap {
+    Driver(FrameSubscriber<DriverInput>),
+    Motion(FrameSubscriber<VehicleMotion>),
+}
+
 /// The monitor.
 #[derive(Debug)]
 pub struct Monitor {
@@ -69,7 +78,10 @@ pub struct Monitor {
     pub watched: Vec<Watched>,
     feedback: FrameSubscriber<ServoFeedback>,
     last_feedback_seq: Option<u64>,
-    input: FrameSubscriber<DriverInput>,
+    input: InputTap,
+    source: FrameSubscriber<InputSourceState>,
+    /// The input source's newest flags and counters (`input_source`).
+    pub source_state: Option<InputSourceState>,
     /// Latency of every fresh frame that reached the servo, ns.
     pub latencies_ns: Vec<u64>,
     /// Supervisor transitions.
@@ -118,13 +130,27 @@ impl Monitor {
         }
         let feedback =
             FrameSubscriber::create_named(&graph, ServoFeedback::SERVICE, 0, MONITOR_BUFFER, None)?;
-        let input =
-            FrameSubscriber::create_named(&graph, DriverInput::SERVICE, 0, MONITOR_BUFFER, None)?;
+        let input = InputTap::Driver(FrameSubscriber::create_named(
+            &graph,
+            DriverInput::SERVICE,
+            0,
+            MONITOR_BUFFER,
+            None,
+        )?);
+        let source = FrameSubscriber::create_named(
+            &graph,
+            InputSourceState::SERVICE,
+            1,
+            MONITOR_BUFFER,
+            None,
+        )?;
         let control = ControlClient::create(&graph)?;
         let event_pub = FramePublisher::create_named(&graph, GraphEvent::SERVICE, 1, None)?;
         Ok(Monitor {
             event_pub,
             input,
+            source,
+            source_state: None,
             graph,
             watched,
             feedback,
@@ -140,6 +166,20 @@ impl Monitor {
             recovery,
             start_ns,
         })
+    }
+
+    /// Count the input reader's frames on `vehicle_motion` instead of
+    /// `driver_input`: a graph without dynamics, whose input publishes
+    /// vehicle motion itself (`launch/outsim.toml`).
+    pub fn input_publishes_motion(mut self) -> Result<Monitor> {
+        self.input = InputTap::Motion(FrameSubscriber::create_named(
+            &self.graph,
+            VehicleMotion::SERVICE,
+            0,
+            MONITOR_BUFFER,
+            None,
+        )?);
+        Ok(self)
     }
 
     /// The monitor's node on the graph.
@@ -276,14 +316,25 @@ impl Monitor {
         for (t, source, what) in noted {
             self.note(t, &source, what);
         }
-        self.input.drain(|_| {})?;
+        match &mut self.input {
+            InputTap::Driver(s) => s.drain(|_| {})?,
+            InputTap::Motion(s) => s.drain(|_| {})?,
+        };
+        let mut newest = None;
+        self.source.drain(|f| newest = Some(f.value))?;
+        if newest.is_some() {
+            self.source_state = newest;
+        }
         Ok(())
     }
 
     /// Distinct frames the input reader published since the monitor
     /// started (counted on the topic itself).
     pub fn input_frames(&self) -> u64 {
-        self.input.received()
+        match &self.input {
+            InputTap::Driver(s) => s.received(),
+            InputTap::Motion(s) => s.received(),
+        }
     }
 
     /// Newest status of `name`.

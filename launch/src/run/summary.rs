@@ -3,7 +3,7 @@
 use serde::Serialize;
 
 use hexacue_common::wire::{
-    ProcessState, ProcessStatus, StageKind, SupervisorFault, SupervisorState,
+    InputSourceState, ProcessState, ProcessStatus, StageKind, SupervisorFault, SupervisorState,
 };
 
 use super::monitor::{Event, Transition};
@@ -105,6 +105,96 @@ pub struct SupervisorSummary {
     pub rejected: u64,
 }
 
+/// The input source's flags and counters at the end of the run (from the
+/// `input_source` topic), by name; zero counts left out.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct InputSourceSummary {
+    /// `scenario`, `joystick` or `outsim`.
+    pub source: String,
+    /// Flags of the last frame (e.g. `stale`, `device-lost`).
+    pub flags: Vec<String>,
+    /// Inputs accepted.
+    pub accepted: u64,
+    /// Rejected inputs by reason (e.g. `too-short`: 3).
+    pub rejected: std::collections::BTreeMap<String, u64>,
+    /// Game nonsense by kind (e.g. `frozen`: 12).
+    pub anomalies: std::collections::BTreeMap<String, u64>,
+    /// Times the device or the telemetry was lost.
+    pub lost: u64,
+    /// Re-opens of a lost device.
+    pub reopens: u64,
+    /// Failed opens.
+    pub open_failures: u64,
+    /// Read errors.
+    pub read_errors: u64,
+}
+
+impl InputSourceSummary {
+    /// From the newest [`InputSourceState`].
+    pub fn of(s: &InputSourceState) -> InputSourceSummary {
+        use hexacue_input::source::{Anomaly, RejectReason, SourceFlags};
+        let named = |names: &mut dyn Iterator<Item = (&'static str, u64)>| {
+            names
+                .filter(|(_, n)| *n > 0)
+                .map(|(k, n)| (k.to_string(), n))
+                .collect()
+        };
+        InputSourceSummary {
+            source: match s.source {
+                1 => "scenario",
+                2 => "joystick",
+                3 => "outsim",
+                _ => "?",
+            }
+            .into(),
+            flags: SourceFlags::NAMES
+                .iter()
+                .filter(|(b, _)| s.flags & b != 0)
+                .map(|(_, n)| n.to_string())
+                .collect(),
+            accepted: s.accepted,
+            rejected: named(
+                &mut RejectReason::ALL
+                    .iter()
+                    .map(|r| (r.name(), s.rejected[*r as usize])),
+            ),
+            anomalies: named(
+                &mut Anomaly::ALL
+                    .iter()
+                    .map(|a| (a.name(), s.anomalies[*a as usize])),
+            ),
+            lost: s.lost,
+            reopens: s.reopens,
+            open_failures: s.open_failures,
+            read_errors: s.read_errors,
+        }
+    }
+
+    /// One line for the printed summary.
+    pub fn render(&self) -> String {
+        let list = |m: &std::collections::BTreeMap<String, u64>| {
+            if m.is_empty() {
+                "none".to_string()
+            } else {
+                m.iter()
+                    .map(|(k, v)| format!("{k} {v}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            }
+        };
+        format!(
+            "input source {}: accepted {}, rejected: {}; anomalies: {}; lost {}, reopens {}; last flags: {}\n",
+            self.source,
+            self.accepted,
+            list(&self.rejected),
+            list(&self.anomalies),
+            self.lost,
+            self.reopens,
+            if self.flags.is_empty() { "none".to_string() } else { self.flags.join(", ") }
+        )
+    }
+}
+
 /// The whole summary.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
@@ -137,6 +227,10 @@ pub struct Summary {
     /// What happened, in order: faults (which process, axis, code, what the
     /// supervisor did), stalls, exits, restarts, injected faults.
     pub events: Vec<Event>,
+    /// The input source's flags and counters (absent when no input process
+    /// published them).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub input_source: Option<InputSourceSummary>,
 }
 
 /// The upstream topic of a stage, if any.
@@ -149,7 +243,7 @@ pub fn upstream_topic(stage: u32) -> Option<&'static str> {
         StageKind::Kinematics => Some(PlatformCommand::SERVICE),
         StageKind::Servo => Some(LegCommand::SERVICE),
         // Not a link of the chain: its gaps are its own `frames_lost`.
-        StageKind::Recorder => None,
+        StageKind::Recorder | StageKind::Visual => None,
     }
 }
 
@@ -273,6 +367,9 @@ impl Summary {
             o.push_str(&format!(" {:.2}s {}→{};", t.t_s, t.from, t.to));
         }
         o.push('\n');
+        if let Some(i) = &self.input_source {
+            o.push_str(&i.render());
+        }
         let stalled: Vec<String> = self
             .processes
             .iter()

@@ -14,7 +14,7 @@
 //! once per 20 ms frame — [`source::ScenarioSource`] (a scenario in real
 //! time), [`source::JoystickSource`] (a Linux `js_event` device) and
 //! [`source::OutSimSource`] (game telemetry over UDP, resampled and guarded
-//! against game nonsense by [`source::MotionGuard`]). [`visual`] encodes the
+//! against game nonsense by [`source::TelemetryGuard`]). [`visual`] encodes the
 //! visual-system link's datagrams, [`udp_sink::UdpSink`] sends them.
 //!
 //! ```

@@ -1,4 +1,4 @@
-//! Game nonsense replayed through the motion guard: each case is detected
+//! Game nonsense replayed through the telemetry guard: each case is detected
 //! (flag and counter), brings the motion to rest or holds it, and resumes
 //! without a step when real driving resumes. Every case runs twice: with
 //! the default slew limit (the output never steps more than the configured
@@ -12,7 +12,7 @@ use common::{Car, FRAME_NS};
 use hexacue_common::constants::GRAVITY_MPS2;
 use hexacue_common::wire::VehicleMotion;
 use hexacue_input::source::{
-    Anomaly, GuardConfig, MotionGuard, OutSimPacket, RejectReason, SourceCounters, SourceFlags,
+    Anomaly, GuardConfig, OutSimPacket, RejectReason, SourceCounters, SourceFlags, TelemetryGuard,
 };
 
 /// Packets per frame at 100 Hz.
@@ -20,7 +20,7 @@ const PER_FRAME: u32 = 2;
 const ACCEL: f64 = 3.0;
 
 struct Run {
-    guard: MotionGuard,
+    guard: TelemetryGuard,
     counters: SourceCounters,
     now_ns: u64,
     out: Vec<(VehicleMotion, u32)>,
@@ -29,7 +29,7 @@ struct Run {
 impl Run {
     fn new(cfg: GuardConfig) -> Self {
         Run {
-            guard: MotionGuard::new(cfg),
+            guard: TelemetryGuard::new(cfg),
             counters: SourceCounters::default(),
             now_ns: 1_000_000_000,
             out: Vec::new(),

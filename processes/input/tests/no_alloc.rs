@@ -1,4 +1,4 @@
-//! The per-frame `poll` of every source, the motion guard and the visual
+//! The per-frame `poll` of every source, the telemetry guard and the visual
 //! link's encode-and-send must not allocate: the counting allocator of the
 //! test binary proves it (per thread, so the tests may run in parallel).
 //! One tick of the real input process loop too. Inputs are prepared before counting; the counted region reads
@@ -15,8 +15,8 @@ use hexacue_common::config::input::{JoystickConfig, OutSimConfig};
 use hexacue_common::config::Config;
 use hexacue_common::frames::Pose;
 use hexacue_input::source::{
-    AtEnd, GuardConfig, JoystickSource, JsEvent, MotionGuard, OutSimSource, ScenarioSource, Source,
-    SourceCounters,
+    AtEnd, GuardConfig, JoystickSource, JsEvent, OutSimSource, ScenarioSource, Source,
+    SourceCounters, TelemetryGuard,
 };
 use hexacue_input::udp_sink::UdpSink;
 use hexacue_input::visual::{PlatformPose, VehiclePose, PLATFORM_POSE_LEN, VEHICLE_POSE_LEN};
@@ -133,7 +133,7 @@ fn outsim_poll_and_guard_do_not_allocate() {
     assert_eq!(n, 0, "OutSim poll allocated");
     assert!(src.counters().accepted > 0 && src.counters().rejected_total() > 0);
 
-    let mut guard = MotionGuard::new(GuardConfig::default());
+    let mut guard = TelemetryGuard::new(GuardConfig::default());
     let mut c = SourceCounters::default();
     let samples: Vec<_> = (0..500u32)
         .map(|k| car.packet(car.t0_ms + 10 * k).to_sample())
@@ -179,13 +179,20 @@ fn visual_link_encode_and_send_do_not_allocate() {
     assert_eq!(sink.sent(), 100);
 }
 
-#[test]
-fn a_tick_of_the_process_loop_allocates_only_iceoryx2_loans() {
-    assert_allocator_counts();
-    let prefix = unique_prefix("inp");
+/// 100 real ticks of the input process with `cfg` (after 10 of warm-up):
+/// allocations must equal iceoryx2's one per loaned sample; `during` runs
+/// before each counted tick (outside the count) to feed the source.
+fn ticks_allocate_only_loans(
+    tag: &str,
+    cfg: Config,
+    source: Option<hexacue_input::node::SourceArg>,
+    mut during: impl FnMut(u64),
+) -> hexacue_common::wire::InputSourceState {
+    let prefix = unique_prefix(tag);
     let _domain = Domain(prefix.clone());
     let args = hexacue_input::node::NodeArgs {
-        scenario: "builtin:figure6".into(),
+        source,
+        scenario: None,
         at_end: hexacue_input::node::AtEnd::Loop,
         frames: 0,
         process: ProcessArgs {
@@ -193,21 +200,100 @@ fn a_tick_of_the_process_loop_allocates_only_iceoryx2_loans() {
             ..ProcessArgs::default()
         },
     };
-    let mut node =
-        hexacue_input::node::InputNode::new(Config::default(), &args).expect("input node");
-    for _ in 0..10 {
+    let mut node = hexacue_input::node::InputNode::new(cfg, &args).expect("input node");
+    for k in 0..10 {
+        during(k);
         node.frame().expect("tick");
     }
     let sent = node.samples_sent();
-    let (allocations, ()) = count_allocations(|| {
-        for _ in 0..100 {
-            node.frame().expect("tick");
-        }
-    });
+    let mut allocations = 0;
+    for k in 10..110 {
+        during(k);
+        let (n, ()) = count_allocations(|| node.frame().expect("tick"));
+        allocations += n;
+    }
     let loans = node.samples_sent() - sent;
-    assert!(loans >= 100, "{loans} loans");
+    assert!(loans >= 200, "{tag}: {loans} loans");
     assert_eq!(
         allocations, loans,
-        "allocations besides iceoryx2's one per loaned sample"
+        "{tag}: allocations besides iceoryx2's one per loaned sample"
     );
+    *node.source_state()
+}
+
+#[test]
+fn a_tick_of_the_process_loop_allocates_only_iceoryx2_loans() {
+    assert_allocator_counts();
+    ticks_allocate_only_loans("inp", Config::default(), None, |_| {});
+}
+
+#[test]
+fn a_tick_of_the_joystick_process_loop_allocates_only_loans() {
+    assert_allocator_counts();
+    let dir = hexacue_test_support::TempDir::new("jsnode");
+    let path = dir.path().join("js0");
+    nix::unistd::mkfifo(&path, nix::sys::stat::Mode::S_IRWXU).expect("mkfifo");
+    let mut cfg = Config::default();
+    cfg.input.joystick.device = path.display().to_string();
+    cfg.input.joystick.reopen_interval_s = 0.0;
+    // Opened read-write by the test, so the FIFO never hits end of file
+    // until the test closes it at frame 80.
+    let mut w = Some(
+        OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(&path)
+            .expect("writer"),
+    );
+    let st = ticks_allocate_only_loans(
+        "inpjs",
+        cfg,
+        Some(hexacue_input::node::SourceArg::Joystick),
+        |k| {
+            if k == 80 {
+                w = None; // the device goes away: neutral, re-open
+            }
+            if let Some(w) = w.as_mut() {
+                let mut b = JsEvent::axis(0, (k as i16) * 50).to_bytes().to_vec();
+                let mut bad = JsEvent::axis(0, 0);
+                bad.kind = 0x10;
+                b.extend_from_slice(&bad.to_bytes());
+                w.write_all(&b).expect("write");
+            }
+        },
+    );
+    assert!(st.accepted >= 70, "{st:?}");
+    assert!(st.rejected.iter().sum::<u64>() >= 70, "{st:?}");
+    assert!(st.lost >= 1, "{st:?}");
+}
+
+#[test]
+fn a_tick_of_the_outsim_process_loop_allocates_only_loans() {
+    assert_allocator_counts();
+    let mut cfg = Config::default();
+    // A free port: bind one, let it go, hand it to the node.
+    let port = UdpSocket::bind("127.0.0.1:0")
+        .expect("probe")
+        .local_addr()
+        .expect("addr")
+        .port();
+    cfg.input.outsim.bind = format!("127.0.0.1:{port}");
+    let to = std::net::SocketAddr::from(([127, 0, 0, 1], port));
+    let tx = UdpSocket::bind("127.0.0.1:0").expect("tx");
+    let car = Car::new(0.3, 2.0);
+    let st = ticks_allocate_only_loans(
+        "inpos",
+        cfg,
+        Some(hexacue_input::node::SourceArg::Outsim),
+        |k| {
+            if k < 80 {
+                let t = car.t0_ms + 20 * k as u32;
+                let _ = tx.send_to(&car.bytes(t), to);
+                let _ = tx.send_to(&[0u8; 13], to);
+                let _ = tx.send_to(&[0xffu8; 64], to);
+            }
+        },
+    );
+    assert!(st.accepted >= 70, "{st:?}");
+    assert!(st.rejected.iter().sum::<u64>() >= 140, "{st:?}");
 }

@@ -16,8 +16,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use hexacue_common::config::Config;
 use hexacue_common::wire::{
-    DriverInput, FrameHeader, GraphEvent, LegCommand, ParamChange, PlatformCommand, ProcessState,
-    ProcessStatus, ServoFeedback, StageKind, Topic, VehicleMotion, WashoutTuning,
+    DriverInput, FrameHeader, GraphEvent, InputSourceState, LegCommand, ParamChange,
+    PlatformCommand, ProcessState, ProcessStatus, ServoFeedback, StageKind, Topic, VehicleMotion,
+    WashoutTuning,
 };
 use hexacue_runtime::graph::Graph;
 use hexacue_runtime::ports::{FrameSubscriber, MONITOR_BUFFER};
@@ -256,6 +257,12 @@ impl RecorderNode {
                 g,
                 VehicleMotion::SERVICE,
                 0,
+                frame_json,
+            )?),
+            Box::new(Tap::<InputSourceState>::new(
+                g,
+                InputSourceState::SERVICE,
+                1,
                 frame_json,
             )?),
             Box::new(Tap::<PlatformCommand>::new(

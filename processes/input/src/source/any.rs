@@ -35,6 +35,18 @@ pub enum AnySource {
     OutSim(OutSimSource),
 }
 
+impl SourceError {
+    /// True when the user must fix the config (exit code 2): a scenario
+    /// that does not load, a bind address that does not parse. A bind that
+    /// fails (port in use) is a runtime failure.
+    pub fn is_usage(&self) -> bool {
+        matches!(
+            self,
+            SourceError::Scenario(_) | SourceError::OutSim(OutSimError::BadAddress(_))
+        )
+    }
+}
+
 impl AnySource {
     /// The source `cfg.input.source` names, set up from `cfg` (validated).
     /// A joystick is opened on the first poll (a missing device is not an

@@ -8,7 +8,7 @@
 //!
 //! One file per source: [`ScenarioSource`] (a scenario in real time),
 //! [`JoystickSource`] (a Linux `js_event` device), [`OutSimSource`] (OutSim
-//! telemetry over UDP, through the [`MotionGuard`]); [`AnySource`] is the
+//! telemetry over UDP, through the [`TelemetryGuard`]); [`AnySource`] is the
 //! one `input.source` selects. A new source implements [`Source`] and gets a
 //! variant there.
 
@@ -17,20 +17,20 @@ pub mod axis;
 pub mod evdev;
 pub mod joystick;
 pub mod js_event;
-pub mod motion_guard;
 pub mod outsim;
 pub mod outsim_packet;
 pub mod scenario;
+pub mod telemetry_guard;
 
 pub use any::{AnySource, SourceError};
 pub use axis::AxisMapping;
 pub use evdev::{EvdevReader, InputEvent, EV_ABS, EV_KEY, EV_SYN};
 pub use joystick::{JoystickMapping, JoystickSource};
 pub use js_event::{JsEvent, JsEventReader, JS_EVENT_AXIS, JS_EVENT_BUTTON, JS_EVENT_INIT};
-pub use motion_guard::{GuardConfig, MotionGuard, MotionSample};
 pub use outsim::{OutSimError, OutSimSource};
 pub use outsim_packet::{OutSimPacket, OUTSIM_LEN, OUTSIM_LEN_WITH_ID};
 pub use scenario::{AtEnd, ScenarioSource};
+pub use telemetry_guard::{GuardConfig, MotionSample, TelemetryGuard};
 
 use hexacue_common::wire::{DriverInput, VehicleMotion};
 

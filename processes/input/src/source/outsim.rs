@@ -5,7 +5,7 @@
 //! 127.0.0.1:4123). Each poll drains what arrived (bounded), drops datagrams
 //! from senders outside `allowed_sources`, parses each
 //! ([`OutSimPacket::parse`]: size, OutSim2 header, NaN/Inf), checks the
-//! OutSim ID, converts to ISO 8855 and hands it to the [`MotionGuard`],
+//! OutSim ID, converts to ISO 8855 and hands it to the [`TelemetryGuard`],
 //! which resamples to the frame and keeps game nonsense off the platform.
 //! Nothing that arrives can make the source panic or allocate.
 
@@ -14,8 +14,8 @@ use std::net::{IpAddr, SocketAddr, UdpSocket};
 
 use hexacue_common::config::input::OutSimConfig;
 
-use super::motion_guard::{GuardConfig, MotionGuard};
 use super::outsim_packet::OutSimPacket;
+use super::telemetry_guard::{GuardConfig, TelemetryGuard};
 use super::{
     OutputKind, RejectReason, Source, SourceCounters, SourceFlags, SourceFrame, SourceOutput,
 };
@@ -52,7 +52,7 @@ pub struct OutSimSource {
     socket: UdpSocket,
     allowed: Vec<IpAddr>,
     expected_id: Option<i32>,
-    guard: MotionGuard,
+    guard: TelemetryGuard,
     counters: SourceCounters,
     buf: [u8; RECV_BUF_LEN],
 }
@@ -76,7 +76,7 @@ impl OutSimSource {
             expected_id: i32::try_from(c.expected_id)
                 .ok()
                 .filter(|_| c.expected_id >= 0),
-            guard: MotionGuard::new(GuardConfig::new(c)),
+            guard: TelemetryGuard::new(GuardConfig::new(c)),
             counters: SourceCounters::default(),
             buf: [0; RECV_BUF_LEN],
         })

@@ -21,7 +21,7 @@ use hexacue_common::constants::GRAVITY_MPS2;
 use hexacue_common::frames::rotation_rpy;
 use nalgebra::Vector3;
 
-use super::motion_guard::MotionSample;
+use super::telemetry_guard::MotionSample;
 use super::RejectReason;
 
 /// Size of a packet without ID, bytes.

@@ -4,14 +4,17 @@
 //! ride stays on wall-clock time when frames are skipped. At the end the
 //! source holds the last frame ([`SourceFlags::ENDED`]) or starts again.
 
+use hexacue_common::constants::{FRAME_PERIOD_NS, FRAME_PERIOD_S};
+
 use crate::scenario::{Scenario, ScenarioFrame, ScenarioKind};
 
 use super::{OutputKind, Source, SourceCounters, SourceFlags, SourceFrame, SourceOutput};
 
-/// What happens at the end of the ride.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// What happens at the end of the ride (also `hexacue node input --at-end`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum AtEnd {
-    /// Keep giving the last frame, flagged [`SourceFlags::ENDED`].
+    /// Keep giving the last frame, flagged [`SourceFlags::ENDED`] (the
+    /// input process then reports `finished`).
     Hold,
     /// Start again.
     Loop,
@@ -53,7 +56,11 @@ impl Source for ScenarioSource {
 
     fn poll(&mut self, now_ns: u64) -> SourceFrame {
         let start = *self.start_ns.get_or_insert(now_ns);
-        let ride_s = now_ns.saturating_sub(start) as f64 * 1e-9;
+        // Whole frames times the period, plus the rest: on the 20 ms grid
+        // this is exactly `k · 0.02`, the time the offline chain samples.
+        let dt = now_ns.saturating_sub(start);
+        let ride_s =
+            (dt / FRAME_PERIOD_NS) as f64 * FRAME_PERIOD_S + (dt % FRAME_PERIOD_NS) as f64 * 1e-9;
         let d = self.scenario.duration_s();
         let (t_s, ended) = match self.at_end {
             AtEnd::Loop if d > 0.0 => (ride_s % d, false),

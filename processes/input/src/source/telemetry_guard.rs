@@ -2,7 +2,7 @@
 //! game nonsense (see `docs/outsim.md`, "Game nonsense").
 //!
 //! Samples ([`MotionSample`], already in ISO 8855) are offered as they
-//! arrive; [`MotionGuard::frame`] is called once per frame. Per sample:
+//! arrive; [`TelemetryGuard::frame`] is called once per frame. Per sample:
 //!
 //! 1. absurd values (acceleration, rate, speed, angle beyond `[input.outsim]`
 //!    limits) are rejected and counted;
@@ -217,7 +217,7 @@ fn slew(out: &mut [f64; 3], target: &[f64; 3], max: f64) -> bool {
 
 /// Telemetry samples in, one safe [`VehicleMotion`] per frame out.
 #[derive(Debug, Clone)]
-pub struct MotionGuard {
+pub struct TelemetryGuard {
     cfg: GuardConfig,
     /// Last sample of the current consistent chain.
     prev: Option<MotionSample>,
@@ -239,10 +239,10 @@ pub struct MotionGuard {
     last_frame_ns: Option<u64>,
 }
 
-impl MotionGuard {
+impl TelemetryGuard {
     /// A guard at rest, waiting for telemetry.
     pub fn new(cfg: GuardConfig) -> Self {
-        MotionGuard {
+        TelemetryGuard {
             cfg,
             prev: None,
             chain: 0,
@@ -476,7 +476,7 @@ mod tests {
 
     #[test]
     fn starts_at_rest_without_signal() {
-        let mut g = MotionGuard::new(GuardConfig::default());
+        let mut g = TelemetryGuard::new(GuardConfig::default());
         let mut c = SourceCounters::default();
         let (m, f) = g.frame(0, &mut c);
         assert_eq!(m, rest_motion());
@@ -486,7 +486,7 @@ mod tests {
     #[test]
     fn a_chain_needs_resume_packets_then_blends() {
         let cfg = GuardConfig::default();
-        let mut g = MotionGuard::new(cfg);
+        let mut g = TelemetryGuard::new(cfg);
         let mut c = SourceCounters::default();
         let n = cfg.resume_packets;
         for k in 1..n {

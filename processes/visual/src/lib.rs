@@ -1,0 +1,9 @@
+//! hexacue visual-system link: each frame a UDP datagram with the vehicle
+//! pose (position, attitude, speed, the frame's sequence number and time)
+//! to the image generator, and one with the platform's actual pose (forward
+//! kinematics of the servo feedback's leg lengths) to VR motion
+//! compensation. The layout is [`hexacue_input::visual`]'s; the process
+//! ([`node`]) is a consumer only, like the recorder, so a UDP send never
+//! sits in the safety path. See `docs/visual-link.md`.
+
+pub mod node;
