@@ -78,6 +78,9 @@ pub enum Command {
     Report(crate::report::ReportArgs),
     /// Live monitor of a running graph (terminal UI).
     Top(crate::top::TopArgs),
+    /// Input sources: `hexacue input probe --device PATH | --outsim ADDR`.
+    #[command(subcommand)]
+    Input(crate::probe::InputCommand),
     /// Run one process of the graph (what `hexacue run` starts; for
     /// launch/manual.sh and debugging).
     #[command(subcommand, hide = true)]
@@ -210,6 +213,7 @@ fn dispatch(cli: Cli) -> Result<i32> {
         Command::Export(args) => crate::export::export_command(&args),
         Command::Report(args) => crate::report::report_command(&args),
         Command::Top(args) => crate::top::top_command(&args),
+        Command::Input(crate::probe::InputCommand::Probe(args)) => crate::probe::run(&cfg, &args),
         Command::Node(node) => node.run(cfg).map(|()| exit::OK),
     }
 }

@@ -12,6 +12,7 @@ pub mod cue;
 pub mod exit;
 pub mod export;
 pub mod geometry_cmd;
+pub mod probe;
 pub mod report;
 pub mod run;
 pub mod sim;

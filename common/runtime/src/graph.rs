@@ -59,8 +59,12 @@ pub struct Graph {
 impl Graph {
     /// Create the node `node_name` on the graph `prefix`. iceoryx2's own
     /// signal handling is disabled: processes use [`crate::signals`].
+    /// Sets the process umask to `0022` and takes the group and world write
+    /// bits off the graph's files ([`crate::perms`]: iceoryx2 makes the
+    /// graph's management segment world-writable).
     pub fn join(prefix: &str, node_name: &str) -> Result<Graph, RuntimeError> {
         let config = iox_config(prefix)?;
+        crate::perms::set_umask();
         let name = NodeName::new(node_name)
             .map_err(|e| RuntimeError::setup(format!("use node name `{node_name}`"), e))?;
         let node = NodeBuilder::new()
@@ -69,6 +73,7 @@ impl Graph {
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(|e| RuntimeError::setup(format!("create node `{node_name}`"), e))?;
+        crate::perms::restrict_graph_files(prefix);
         Ok(Graph {
             prefix: prefix.to_string(),
             name: node_name.to_string(),

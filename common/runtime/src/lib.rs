@@ -40,6 +40,7 @@ pub mod error;
 pub mod graph;
 pub mod memory;
 pub mod params;
+pub mod perms;
 pub mod ports;
 pub mod process;
 pub mod rt;

@@ -192,3 +192,34 @@ fn the_graph_memory_is_read_by_a_restarted_servo() {
         assert_eq!((m.valid, m.actual_leg_m, m.stored_ns), (1, legs, 7));
     }
 }
+
+#[test]
+fn no_file_of_the_graph_is_writable_by_group_or_others() {
+    use std::os::unix::fs::PermissionsExt;
+    let p = prefix("perm");
+    let _domain = Domain(p.clone());
+    let g = Graph::join(&p, "a").expect("join");
+    let mut publ = FramePublisher::<DriverInput>::create(&g, 25_000_000).expect("pub");
+    let mut sub = FrameSubscriber::<DriverInput>::create(&g, 25_000_000).expect("sub");
+    publ.publish_origin(1, input(0.1)).expect("publish");
+    let _ = sub.take_latest().expect("take");
+    let second = Graph::join(&p, "b").expect("join again");
+    let files = graph_files(&p);
+    // iceoryx2 creates the management segment world-writable (0666):
+    // it exists here, and the join took the bits off.
+    let mgmt: Vec<_> = files
+        .iter()
+        .filter(|f| f.to_string_lossy().ends_with(".global_mgmt"))
+        .collect();
+    assert_eq!(mgmt.len(), 1, "{files:?}");
+    let mode = std::fs::metadata(mgmt[0])
+        .expect("mode")
+        .permissions()
+        .mode()
+        & 0o777;
+    assert_eq!(mode & 0o022, 0, "{} mode {mode:o}", mgmt[0].display());
+    assert!(files.len() > 3, "{files:?}");
+    let open = hexacue_runtime::perms::writable_by_others(&p);
+    assert!(open.is_empty(), "writable by group or others: {open:?}");
+    drop((publ, sub, second, g));
+}

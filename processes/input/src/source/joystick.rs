@@ -84,6 +84,16 @@ impl JoystickMapping {
         }
     }
 
+    /// The axis numbers of steer, pedal and brake (`None`: unmapped).
+    pub fn axis_numbers(&self) -> [Option<u8>; 3] {
+        [self.steer.axis, self.pedal.axis, self.brake.axis]
+    }
+
+    /// The brake button, if any.
+    pub fn brake_button(&self) -> Option<u8> {
+        self.brake_button
+    }
+
     /// The safe neutral: straight, no torque, brake on.
     pub fn neutral(&self) -> DriverInput {
         DriverInput {

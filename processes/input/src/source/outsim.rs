@@ -54,6 +54,7 @@ pub struct OutSimSource {
     expected_id: Option<i32>,
     guard: TelemetryGuard,
     counters: SourceCounters,
+    last_packet: Option<OutSimPacket>,
     buf: [u8; RECV_BUF_LEN],
 }
 
@@ -78,6 +79,7 @@ impl OutSimSource {
                 .filter(|_| c.expected_id >= 0),
             guard: TelemetryGuard::new(GuardConfig::new(c)),
             counters: SourceCounters::default(),
+            last_packet: None,
             buf: [0; RECV_BUF_LEN],
         })
     }
@@ -85,6 +87,12 @@ impl OutSimSource {
     /// The bound address (port 0 in the config picks a free one).
     pub fn local_addr(&self) -> Option<SocketAddr> {
         self.socket.local_addr().ok()
+    }
+
+    /// The newest well-formed packet from an allowed sender (raw, in the
+    /// game's axes), for a probe.
+    pub fn last_packet(&self) -> Option<&OutSimPacket> {
+        self.last_packet.as_ref()
     }
 
     /// Counters so far.
@@ -112,6 +120,7 @@ impl OutSimSource {
                 return;
             }
         }
+        self.last_packet = Some(packet);
         self.guard
             .offer(&packet.to_sample(), now_ns, &mut self.counters);
     }
