@@ -157,16 +157,16 @@ fn the_default_graph_runs_end_to_end_within_limits() {
         assert!(Instant::now() < end, "hexacue run did not finish in 90 s");
         legs.drain(|f| leg_frames.push(f)).expect("legs");
         poses.drain(|f| pose_frames.push(f)).expect("poses");
-        // Until all six have named themselves (the last one spawned
+        // Until all seven have named themselves (the last one spawned
         // may still be starting).
-        let complete = names.len() == 6 && names.iter().all(|n| n.starts_with("hexacue-"));
+        let complete = names.len() == 7 && names.iter().all(|n| n.starts_with("hexacue-"));
         if !complete && !leg_frames.is_empty() {
             names = child_comms(launcher.child().id());
             names.sort();
         }
         std::thread::sleep(Duration::from_millis(10));
     }
-    // The six processes ran under their names (one binary, PR_SET_NAME;
+    // The seven processes ran under their names (one binary, PR_SET_NAME;
     // the kernel keeps 15 bytes).
     assert_eq!(
         names,
@@ -176,6 +176,7 @@ fn the_default_graph_runs_end_to_end_within_limits() {
             "hexacue-kinemat",
             "hexacue-recorde",
             "hexacue-servo",
+            "hexacue-visual",
             "hexacue-washout"
         ],
         "process names while running"
@@ -305,11 +306,12 @@ fn the_default_graph_runs_end_to_end_within_limits() {
     );
     assert!(count("driver_input") as u64 >= input);
     assert_eq!(count("washout_tuning"), pose_frames.len(), "washout_tuning");
-    for t in ["vehicle_motion", "servo_feedback"] {
+    for t in ["vehicle_motion", "servo_feedback", "input_source"] {
         assert!(count(t) as u64 >= input, "{t}: {}", count(t));
     }
     for n in [
         "recorder",
+        "visual",
         "servo",
         "kinematics",
         "washout",

@@ -9,6 +9,7 @@ mod cli;
 mod cue;
 mod faults;
 mod graph;
+mod inputs;
 mod launcher;
 mod mcap_spec;
 mod recorder;

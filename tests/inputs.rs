@@ -1,0 +1,618 @@
+//! Real inputs and outputs through the process graph (`hexacue run`): a
+//! FIFO standing in for the joystick, an in-test UDP sender streaming
+//! OutSim through `launch/outsim.toml` (tilt coordination, decay when it
+//! stops, garbage of every kind counted and harmless), the visual-system
+//! datagrams against the topics of the same frame, the probe on a FIFO and
+//! the modes of the graph's iceoryx2 files. Each test on its own prefix,
+//! serialized with the other graph tests, wide margins.
+
+use std::collections::HashMap;
+use std::fs::OpenOptions;
+use std::io::{BufRead, BufReader, Write};
+use std::net::UdpSocket;
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+use hexacue_common::config::Config;
+use hexacue_common::constants::GRAVITY_MPS2;
+use hexacue_common::wire::{
+    DriverInput, InputSourceState, PlatformCommand, ServoFeedback, Topic, VehicleMotion,
+};
+use hexacue_common::Pose;
+use hexacue_input::source::{
+    JoystickMapping, JsEvent, OutSimPacket, RejectReason, SourceFlags, OUTSIM_LEN_WITH_ID,
+};
+use hexacue_input::visual::{PlatformPose, VehiclePose};
+use hexacue_kinematics::StewartPlatform;
+use hexacue_runtime::cleanup::remove_unused_domain;
+use hexacue_runtime::graph::Graph;
+use hexacue_runtime::ports::{Frame, FrameSubscriber, MONITOR_BUFFER};
+
+use crate::graph::{hexacue, prefix, serial, summary_path, Watchdog};
+
+fn monitor<T: Topic>(g: &Graph) -> FrameSubscriber<T> {
+    FrameSubscriber::<T>::create_named(g, T::SERVICE, 0, MONITOR_BUFFER, None).expect("subscriber")
+}
+
+fn source_monitor(g: &Graph) -> FrameSubscriber<InputSourceState> {
+    FrameSubscriber::create_named(g, InputSourceState::SERVICE, 1, MONITOR_BUFFER, None)
+        .expect("input_source subscriber")
+}
+
+fn summary(path: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("summary")).expect("json")
+}
+
+/// The mapped driver input of raw axes 0 and 1 under the default mapping.
+fn mapped(cfg: &Config, a0: i16, a1: i16) -> DriverInput {
+    let mut st = hexacue_input::source::js_event::JoystickState::default();
+    st.apply(&JsEvent::axis(0, a0));
+    st.apply(&JsEvent::axis(1, a1));
+    JoystickMapping::new(&cfg.input.joystick).driver_input(&st)
+}
+
+#[test]
+fn joystick_fifo_through_the_graph_maps_then_goes_neutral_when_closed() {
+    let _serial = serial();
+    let p = prefix("js");
+    let json = summary_path(&p);
+    let dir = hexacue_test_support::TempDir::new("jsgraph");
+    let fifo = dir.path().join("js0");
+    nix::unistd::mkfifo(&fifo, nix::sys::stat::Mode::S_IRWXU).expect("mkfifo");
+    // Read-write: the FIFO has a writer from the start, so the input reads
+    // "nothing yet", not end of file, until the test closes it.
+    let mut writer = Some(
+        OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(&fifo)
+            .expect("fifo"),
+    );
+    let g = Graph::join(&p, "observer").expect("observer");
+    let mut inputs = monitor::<DriverInput>(&g);
+    let mut states = source_monitor(&g);
+    let dev = format!("input.joystick.device={:?}", fifo.display().to_string());
+    let mut launcher = Watchdog(Some(
+        hexacue()
+            .args([
+                "run",
+                "--prefix",
+                &p,
+                "--duration",
+                "7",
+                "--quiet",
+                "--no-record",
+            ])
+            .args(["--set", "input.source=\"joystick\"", "--set", &dev])
+            .args(["--set", "input.joystick.reopen_interval_s=0.2"])
+            .args(["--set", "input.visual.vehicle_pose_to=\"\""])
+            .args(["--set", "input.visual.platform_pose_to=\"\""])
+            .arg("--summary-json")
+            .arg(&json)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("hexacue run"),
+    ));
+    let cfg = Config::default();
+    let want = mapped(&cfg, -16384, -32767);
+    assert!(want.steer_rad > 0.05 && want.pedal_torque_nm > 30.0 && want.brake == 0.0);
+    let mut seen: Vec<(Frame<DriverInput>, u32)> = Vec::new();
+    let mut flags_by_seq: HashMap<u64, u32> = HashMap::new();
+    let mut wrote_at: Option<usize> = None;
+    let mut closed_at: Option<usize> = None;
+    let mut checked_modes = false;
+    let end = Instant::now() + Duration::from_secs(40);
+    while launcher.child().try_wait().expect("try_wait").is_none() {
+        assert!(Instant::now() < end, "hexacue run did not finish");
+        states
+            .drain(|f| {
+                flags_by_seq.insert(f.header.seq, f.value.flags);
+            })
+            .expect("states");
+        inputs.drain(|f| seen.push((f, 0))).expect("inputs");
+        // Some frames of no signal first, then the stick: left and forward.
+        if wrote_at.is_none() && seen.len() >= 25 {
+            let w = writer.as_mut().expect("writer");
+            let mut b = Vec::new();
+            b.extend_from_slice(&JsEvent::axis(0, -16384).to_bytes());
+            // Split an event across two writes: the reader reassembles it.
+            let e = JsEvent::axis(1, -32767).to_bytes();
+            b.extend_from_slice(&e[..3]);
+            w.write_all(&b).expect("write");
+            std::thread::sleep(Duration::from_millis(30));
+            w.write_all(&e[3..]).expect("write");
+            wrote_at = Some(seen.len());
+        }
+        // Hold it for about 1.5 s, then pull the device.
+        if let (Some(at), None) = (wrote_at, closed_at) {
+            if seen.len() >= at + 75 {
+                writer = None;
+                closed_at = Some(seen.len());
+            }
+        }
+        if !checked_modes && seen.len() >= 50 {
+            // The graph is up: no iceoryx2 file of it is writable by others.
+            let open = hexacue_runtime::perms::writable_by_others(&p);
+            assert!(open.is_empty(), "writable by group or others: {open:?}");
+            checked_modes = true;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let status = launcher.wait(Duration::from_secs(1));
+    let stderr = launcher.stderr();
+    assert!(status.success(), "hexacue run failed: {status}\n{stderr}");
+    assert!(checked_modes, "the graph never ran 50 frames\n{stderr}");
+    let (wrote, closed) = (wrote_at.expect("wrote"), closed_at.expect("closed"));
+    for (f, fl) in &mut seen {
+        *fl = flags_by_seq.get(&f.header.seq).copied().unwrap_or(u32::MAX);
+    }
+    let neutral = mapped(&cfg, 0, 0);
+    let is_neutral =
+        |d: &DriverInput| d.steer_rad == 0.0 && d.pedal_torque_nm == 0.0 && d.brake == 1.0;
+    assert_eq!(neutral.pedal_torque_nm, 0.0);
+    // Before the first event: the safe neutral, flagged no-signal.
+    for (f, fl) in &seen[..wrote] {
+        assert!(is_neutral(&f.value), "before any event: {:?}", f.value);
+        assert!(
+            *fl == u32::MAX || *fl & SourceFlags::NEUTRAL != 0,
+            "flags {fl:#x}"
+        );
+    }
+    // The written stick comes out mapped, on every frame a little after the write.
+    let held: Vec<_> = seen[wrote + 10..closed].iter().collect();
+    assert!(held.len() >= 60, "{} frames held", held.len());
+    for (f, fl) in &held {
+        assert_eq!(f.value, want, "frame {}", f.header.seq);
+        assert!(
+            *fl == u32::MAX || *fl & SourceFlags::NEUTRAL == 0,
+            "flags {fl:#x}"
+        );
+    }
+    // Closing the FIFO: the safe neutral within a few frames, flagged
+    // device-lost, until the end (the re-opened FIFO has no writer).
+    let after = &seen[closed + 10..];
+    assert!(after.len() > 50, "{} frames after closing", after.len());
+    for (f, fl) in after {
+        assert!(is_neutral(&f.value), "after closing: {:?}", f.value);
+        assert!(
+            *fl == u32::MAX || *fl & (SourceFlags::NEUTRAL | SourceFlags::DEVICE_LOST) != 0,
+            "flags {fl:#x}"
+        );
+    }
+    assert!(
+        after
+            .iter()
+            .any(|(_, fl)| *fl != u32::MAX && fl & SourceFlags::DEVICE_LOST != 0),
+        "no frame flagged device-lost"
+    );
+    let s = summary(&json);
+    let src = &s["input_source"];
+    assert_eq!(src["source"], "joystick", "{src}");
+    assert!(src["accepted"].as_u64().unwrap_or(0) >= 2, "{src}");
+    assert!(src["lost"].as_u64().unwrap_or(0) >= 1, "{src}");
+    drop((inputs, states, g));
+    let _ = remove_unused_domain(&p);
+}
+
+/// A car accelerating straight ahead at `accel` along LFS's +Y (heading 0).
+fn car_packet(t_ms: u32, accel: f64) -> OutSimPacket {
+    let t = f64::from(t_ms) * 1e-3;
+    let v = 5.0 + accel * t;
+    let d = 5.0 * t + 0.5 * accel * t * t;
+    OutSimPacket {
+        time_ms: 1000 + t_ms,
+        accel: [0.0, accel as f32, 0.0],
+        vel: [0.0, v as f32, 0.0],
+        pos: [0, ((d - 100.0) * 65536.0).round() as i32, 0],
+        ..OutSimPacket::default()
+    }
+}
+
+fn bytes(p: &OutSimPacket) -> Vec<u8> {
+    let mut b = [0u8; OUTSIM_LEN_WITH_ID];
+    let n = p.encode(&mut b);
+    b[..n].to_vec()
+}
+
+/// One datagram of every kind the listener must refuse, with its reason.
+fn garbage(t_ms: u32) -> Vec<(Vec<u8>, RejectReason)> {
+    let good = bytes(&car_packet(t_ms, 3.0));
+    let mut nan = car_packet(t_ms, 3.0);
+    nan.accel[0] = f32::NAN;
+    let mut absurd = car_packet(t_ms, 3.0);
+    absurd.accel[1] = 5000.0;
+    let mut lfst = good.clone();
+    lfst[..4].copy_from_slice(b"LFST");
+    vec![
+        (Vec::new(), RejectReason::TooShort),
+        (good[..40].to_vec(), RejectReason::TooShort),
+        (vec![0xa5; 66], RejectReason::WrongLength),
+        (vec![0x5a; 300], RejectReason::Oversized),
+        (lfst, RejectReason::WrongVersion),
+        (bytes(&nan), RejectReason::NonFinite),
+        (bytes(&absurd), RejectReason::OutOfRange),
+    ]
+}
+
+#[test]
+fn outsim_through_the_graph_tilts_nose_up_decays_ignores_garbage_and_feeds_the_visual_link() {
+    let _serial = serial();
+    let p = prefix("os");
+    let json = summary_path(&p);
+    let free = || {
+        UdpSocket::bind("127.0.0.1:0")
+            .expect("bind")
+            .local_addr()
+            .expect("addr")
+            .port()
+    };
+    let port = free();
+    let vrx = UdpSocket::bind("127.0.0.1:0").expect("vehicle receiver");
+    let prx = UdpSocket::bind("127.0.0.1:0").expect("platform receiver");
+    vrx.set_nonblocking(true).expect("nonblocking");
+    prx.set_nonblocking(true).expect("nonblocking");
+    let g = Graph::join(&p, "observer").expect("observer");
+    let mut motions = monitor::<VehicleMotion>(&g);
+    let mut poses = monitor::<PlatformCommand>(&g);
+    let mut feedback = monitor::<ServoFeedback>(&g);
+    let mut states = source_monitor(&g);
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/outsim.toml");
+    let set = |k: &str, v: String| ["--set".to_string(), format!("{k}={v:?}")];
+    let mut launcher = Watchdog(Some(
+        hexacue()
+            .args([
+                "run",
+                file,
+                "--prefix",
+                &p,
+                "--duration",
+                "11",
+                "--quiet",
+                "--no-record",
+            ])
+            .args(set("input.outsim.bind", format!("127.0.0.1:{port}")))
+            .args(set(
+                "input.visual.vehicle_pose_to",
+                vrx.local_addr().expect("addr").to_string(),
+            ))
+            .args(set(
+                "input.visual.platform_pose_to",
+                prx.local_addr().expect("addr").to_string(),
+            ))
+            .arg("--summary-json")
+            .arg(&json)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("hexacue run"),
+    ));
+    let to = std::net::SocketAddr::from(([127, 0, 0, 1], port));
+    let tx = UdpSocket::bind("127.0.0.1:0").expect("sender");
+    // Not an allowed sender (only 127.0.0.1 is): counted, ignored.
+    let stranger = UdpSocket::bind("127.0.0.2:0").ok();
+    let mut m_frames: Vec<Frame<VehicleMotion>> = Vec::new();
+    let mut c_frames: Vec<Frame<PlatformCommand>> = Vec::new();
+    let mut fb: HashMap<u64, Vec<[f64; 6]>> = HashMap::new();
+    let mut flags_by_seq: HashMap<u64, u32> = HashMap::new();
+    let mut last_state = InputSourceState::default();
+    let mut vehicle_dgrams: Vec<VehiclePose> = Vec::new();
+    let mut platform_dgrams: Vec<PlatformPose> = Vec::new();
+    let mut sent_garbage: HashMap<RejectReason, u64> = HashMap::new();
+    let mut stranger_sent = 0u64;
+    let mut buf = [0u8; 512];
+    // The stream starts once the input runs; 100 Hz for 6 s, garbage from
+    // 1.5 s to 4.5 s, then silence.
+    let mut stream_start: Option<Instant> = None;
+    let mut next_packet = 0u32; // game ms since the stream started
+    let mut stopped_at_seq: Option<u64> = None;
+    let mut garbage_seqs = (u64::MAX, 0u64);
+    let end = Instant::now() + Duration::from_secs(45);
+    while launcher.child().try_wait().expect("try_wait").is_none() {
+        assert!(Instant::now() < end, "hexacue run did not finish");
+        motions.drain(|f| m_frames.push(f)).expect("motions");
+        poses.drain(|f| c_frames.push(f)).expect("poses");
+        feedback
+            .drain(|f| {
+                fb.entry(f.header.seq)
+                    .or_default()
+                    .push(f.value.actual_leg_m)
+            })
+            .expect("feedback");
+        states
+            .drain(|f| {
+                flags_by_seq.insert(f.header.seq, f.value.flags);
+                last_state = f.value;
+            })
+            .expect("states");
+        while let Ok(n) = vrx.recv(&mut buf) {
+            vehicle_dgrams.push(VehiclePose::decode(&buf[..n]).expect("HXVP decodes"));
+        }
+        while let Ok(n) = prx.recv(&mut buf) {
+            platform_dgrams.push(PlatformPose::decode(&buf[..n]).expect("HXPP decodes"));
+        }
+        if stream_start.is_none() && m_frames.len() >= 10 {
+            stream_start = Some(Instant::now());
+        }
+        if let Some(t0) = stream_start {
+            let now_ms = t0.elapsed().as_millis() as u32;
+            while next_packet <= now_ms && next_packet <= 6000 {
+                tx.send_to(&bytes(&car_packet(next_packet, 3.0)), to)
+                    .expect("send");
+                if (1500..4500).contains(&next_packet) && next_packet.is_multiple_of(100) {
+                    for (d, why) in garbage(next_packet) {
+                        tx.send_to(&d, to).expect("send garbage");
+                        *sent_garbage.entry(why).or_default() += 1;
+                    }
+                    if let Some(s) = &stranger {
+                        let _ = s.send_to(&bytes(&car_packet(next_packet, -9.0)), to);
+                        stranger_sent += 1;
+                    }
+                    let seq = m_frames.last().map_or(0, |f| f.header.seq);
+                    garbage_seqs = (garbage_seqs.0.min(seq), garbage_seqs.1.max(seq));
+                }
+                next_packet += 10;
+            }
+            if next_packet > 6000 && stopped_at_seq.is_none() {
+                stopped_at_seq = m_frames.last().map(|f| f.header.seq);
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let status = launcher.wait(Duration::from_secs(1));
+    let stderr = launcher.stderr();
+    assert!(status.success(), "hexacue run failed: {status}\n{stderr}");
+    let stop = stopped_at_seq.expect("the stream ran its 6 s");
+    let cfg = Config::default();
+    let fx = |f: &Frame<VehicleMotion>| f.value.specific_force_mps2[0];
+
+    // (b) Sustained forward acceleration: f_x ≈ +3 m/s² in the vehicle
+    // frame while streaming, f_z ≈ g.
+    let live: Vec<_> = m_frames
+        .iter()
+        .filter(|f| f.header.seq + 20 < stop && f.header.seq > m_frames[0].header.seq + 60)
+        .collect();
+    assert!(live.len() > 100, "{} live frames", live.len());
+    for f in &live {
+        assert!(
+            (fx(f) - 3.0).abs() < 0.1,
+            "f_x {} at {}",
+            fx(f),
+            f.header.seq
+        );
+        assert!((f.value.specific_force_mps2[2] - GRAVITY_MPS2).abs() < 0.1);
+    }
+    // The platform pitches nose-up (negative pitch in ISO 8855: positive
+    // pitch lowers the nose) by tilt coordination, within its limits.
+    let max_tilt = cfg.washout.tilt.max_tilt_deg.to_radians();
+    let min_pitch = c_frames
+        .iter()
+        .map(|c| c.value.pitch_rad)
+        .fold(f64::INFINITY, f64::min);
+    assert!(min_pitch < -0.03, "pitch never below -1.7 deg: {min_pitch}");
+    for c in &c_frames {
+        assert!(
+            c.value.pitch_rad.abs() <= max_tilt + 0.02,
+            "pitch {} beyond the tilt limit",
+            c.value.pitch_rad
+        );
+    }
+    // (c) Garbage of every kind (and a stranger) changed nothing: no flag,
+    // no anomaly while it came, f_x steady; each reason counted.
+    let during: Vec<_> = m_frames
+        .iter()
+        .filter(|f| (garbage_seqs.0..=garbage_seqs.1).contains(&f.header.seq))
+        .collect();
+    assert!(during.len() > 100, "{} frames during garbage", during.len());
+    for f in &during {
+        assert!((fx(f) - 3.0).abs() < 0.1, "f_x {} during garbage", fx(f));
+        let fl = flags_by_seq.get(&f.header.seq).copied().unwrap_or(0);
+        assert_eq!(
+            fl & (SourceFlags::STALE | SourceFlags::RESYNC | SourceFlags::BLENDING),
+            0,
+            "flags {fl:#x} at {}",
+            f.header.seq
+        );
+    }
+    for (why, n) in &sent_garbage {
+        assert!(
+            last_state.rejected[*why as usize] >= *n,
+            "{}: sent {n}, counted {}",
+            why.name(),
+            last_state.rejected[*why as usize]
+        );
+    }
+    if stranger.is_some() {
+        assert!(last_state.rejected[RejectReason::Sender as usize] >= stranger_sent);
+    }
+    let timeouts = last_state.anomalies[hexacue_input::source::Anomaly::Timeout as usize];
+    assert_eq!(
+        last_state.anomalies.iter().sum::<u64>() - timeouts,
+        0,
+        "game nonsense seen in a clean stream: {:?}",
+        last_state.anomalies
+    );
+    // Stopping the sender: hold, then a smooth decay to rest, flagged stale.
+    let after: Vec<_> = m_frames.iter().filter(|f| f.header.seq > stop).collect();
+    assert!(after.len() > 150, "{} frames after the stop", after.len());
+    for w in m_frames.windows(2) {
+        assert!(
+            (fx(&w[1]) - fx(&w[0])).abs() < 0.5,
+            "jerk at {}",
+            w[1].header.seq
+        );
+    }
+    let rested: Vec<_> = after.iter().filter(|f| f.header.seq > stop + 100).collect();
+    assert!(rested.len() > 30);
+    for f in &rested {
+        assert!(fx(f).abs() < 0.02, "not at rest: f_x {}", fx(f));
+        let fl = flags_by_seq.get(&f.header.seq).copied().unwrap_or(0);
+        assert!(
+            fl & SourceFlags::STALE != 0,
+            "flags {fl:#x} after the timeout"
+        );
+    }
+    let pitch_at_end = c_frames.last().expect("commands").value.pitch_rad;
+    assert!(
+        pitch_at_end > min_pitch + 0.01,
+        "the tilt did not come back: {pitch_at_end} vs {min_pitch}"
+    );
+    // (d) Every vehicle-pose datagram is the vehicle pose of its frame;
+    // nearly every frame got one.
+    let by_seq: HashMap<u64, &Frame<VehicleMotion>> =
+        m_frames.iter().map(|f| (f.header.seq, f)).collect();
+    let mut matched = 0;
+    for v in &vehicle_dgrams {
+        if let Some(f) = by_seq.get(&v.seq) {
+            assert_eq!(
+                *v,
+                VehiclePose::from_motion(f.header.seq, f.header.origin_time_ns, &f.value)
+            );
+            matched += 1;
+        }
+    }
+    assert!(
+        matched as f64 >= 0.9 * m_frames.len() as f64,
+        "{matched} of {} frames",
+        m_frames.len()
+    );
+    assert!(vehicle_dgrams.iter().any(|v| v.speed_mps > 10.0));
+    // Every platform-pose datagram is the forward kinematics of a servo
+    // feedback of the same frame.
+    let rig = StewartPlatform::new(&cfg.kinematics).expect("rig");
+    let mut checked = 0;
+    for d in &platform_dgrams {
+        let Some(legs) = fb.get(&d.seq) else { continue };
+        let near = legs.iter().any(|l| {
+            rig.forward(l, &d.pose).is_ok_and(|q: Pose| {
+                q.to_array()
+                    .iter()
+                    .zip(d.pose.to_array())
+                    .all(|(a, b)| (a - b).abs() < 1e-6)
+            })
+        });
+        assert!(
+            near,
+            "platform pose {:?} of frame {} is no feedback of it",
+            d.pose, d.seq
+        );
+        checked += 1;
+    }
+    assert!(checked > 200, "{checked} platform poses checked");
+    assert!(
+        platform_dgrams.iter().any(|d| d.pose.pitch_rad < -0.02),
+        "the actual pose never pitched"
+    );
+    let s = summary(&json);
+    assert_eq!(
+        s["input_source"]["source"], "outsim",
+        "{}",
+        s["input_source"]
+    );
+    assert!(
+        s["input_frames"].as_u64().unwrap_or(0) > 300,
+        "{}",
+        s["input_frames"]
+    );
+    assert!(
+        s["processes"]
+            .as_array()
+            .expect("processes")
+            .iter()
+            .all(|p| p["stage"] != "dynamics"),
+        "a dynamics process ran"
+    );
+    drop((motions, poses, feedback, states, g));
+    let _ = remove_unused_domain(&p);
+}
+
+/// `hexacue run ARGS` that must fail before starting anything: exit code
+/// and stderr (killed and failed past 20 s).
+fn refused(args: &[&str]) -> (Option<i32>, String) {
+    let mut run = Watchdog(Some(
+        hexacue()
+            .args(args)
+            .args(["--duration", "3", "--quiet", "--no-record"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("hexacue run"),
+    ));
+    let st = run.wait(Duration::from_secs(20));
+    (st.code(), run.stderr())
+}
+
+#[test]
+fn an_input_that_does_not_fit_the_graph_is_refused_with_exit_2() {
+    // launch/outsim.toml with a joystick input: nothing turns driver input
+    // into vehicle motion.
+    let dir = hexacue_test_support::TempDir::new("fit");
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/outsim.toml"))
+        .expect("outsim.toml");
+    let edited = text.replace(
+        r#"args = ["--source", "outsim"]"#,
+        r#"args = ["--source", "joystick"]"#,
+    );
+    assert_ne!(text, edited, "outsim.toml no longer sets --source outsim");
+    let file = dir.path().join("joystick-without-dynamics.toml");
+    std::fs::write(&file, edited).expect("write");
+    let p = prefix("fit");
+    let (code, err) = refused(&["run", file.to_str().expect("utf-8"), "--prefix", &p]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("no dynamics process"), "{err}");
+    // The default graph with an OutSim input: two producers of vehicle motion.
+    let (code, err) = refused(&["run", "--prefix", &p, "--set", "input.source=\"outsim\""]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("launch/outsim.toml"), "{err}");
+}
+
+#[test]
+fn probe_on_a_fifo_shows_raw_and_mapped_values() {
+    let dir = hexacue_test_support::TempDir::new("probe");
+    let fifo = dir.path().join("js0");
+    nix::unistd::mkfifo(&fifo, nix::sys::stat::Mode::S_IRWXU).expect("mkfifo");
+    let mut w = OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(&fifo)
+        .expect("fifo");
+    let mut probe = Watchdog(Some(
+        hexacue()
+            .args(["input", "probe", "--device"])
+            .arg(&fifo)
+            .args(["--frames", "40"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("probe"),
+    ));
+    let mut b = JsEvent::axis(0, -16384).to_bytes().to_vec();
+    b.extend_from_slice(&JsEvent::axis(1, -32767).to_bytes());
+    let mut bad = JsEvent::axis(0, 0);
+    bad.kind = 0x10;
+    b.extend_from_slice(&bad.to_bytes());
+    w.write_all(&b).expect("write");
+    let out = probe.child().stdout.take().expect("stdout");
+    let lines: Vec<String> = BufReader::new(out).lines().map_while(Result::ok).collect();
+    let status = probe.wait(Duration::from_secs(10));
+    assert!(status.success(), "{status}: {}", probe.stderr());
+    let frames: Vec<_> = lines.iter().filter(|l| l.starts_with("frame=")).collect();
+    assert_eq!(frames.len(), 40, "{lines:#?}");
+    let want = mapped(&Config::default(), -16384, -32767);
+    let last = frames.last().expect("a frame");
+    for field in [
+        "raw.steer.a0=-16384".to_string(),
+        "raw.pedal.a1=-32767".to_string(),
+        format!("steer_rad={:.5}", want.steer_rad),
+        format!("pedal_torque_nm={:.3}", want.pedal_torque_nm),
+        "brake=0.000".to_string(),
+        "flags=none".to_string(),
+        "rejected=1".to_string(),
+    ] {
+        assert!(last.contains(&field), "`{field}` not in {last}");
+    }
+    assert!(
+        lines.iter().any(|l| l.contains("rejected event-type 1")),
+        "{lines:#?}"
+    );
+}
