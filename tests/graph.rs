@@ -525,7 +525,11 @@ fn a_killed_stage_is_restarted_and_sigint_parks_then_stops_cleanly() {
     assert_eq!(summary["ended_by"], "signal");
     // A clean stop: no child left, no iceoryx2 file of the prefix left.
     let pids = started_pids(&stderr);
-    assert_eq!(pids.len(), 6, "five started, one restarted: {stderr}");
+    assert_eq!(
+        pids.len(),
+        7,
+        "six started (the visual link too), one restarted: {stderr}"
+    );
     assert!(pids.contains(&washout));
     for pid in pids {
         assert!(!alive(pid), "process {pid} outlived the launcher");

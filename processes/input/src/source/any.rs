@@ -13,8 +13,9 @@ use super::{OutputKind, Source, SourceFrame};
 /// Why the configured source could not be set up.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SourceError {
-    /// `input.scenario` did not load.
-    #[error("input.scenario: {0}")]
+    /// `input.scenario` (or `--scenario`) did not load; the message is the
+    /// scenario's own, the same `hexacue sim` prints.
+    #[error(transparent)]
     Scenario(#[from] ScenarioError),
     /// The OutSim listener did not start.
     #[error(transparent)]
@@ -103,6 +104,7 @@ mod tests {
         cfg.input.source = SourceKind::Scenario;
         cfg.input.scenario = "builtin:nope".into();
         let e = AnySource::from_config(&cfg, AtEnd::Hold).expect_err("unknown");
-        assert!(e.to_string().contains("input.scenario"), "{e}");
+        assert!(matches!(e, SourceError::Scenario(_)) && e.is_usage(), "{e}");
+        assert!(e.to_string().contains("nope"), "{e}");
     }
 }
