@@ -36,8 +36,15 @@ pub(crate) fn prefix(tag: &str) -> String {
     format!("g{}{}", std::process::id(), tag)
 }
 
+/// The binary, run from a scratch directory: a run the test does not point
+/// elsewhere records into `runs/` of its working directory, and that must not
+/// be the source tree.
 pub(crate) fn hexacue() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_hexacue"))
+    let cwd = std::env::temp_dir().join("hexacue-tests-cwd");
+    std::fs::create_dir_all(&cwd).expect("scratch working directory");
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hexacue"));
+    cmd.current_dir(cwd);
+    cmd
 }
 
 /// Kills the child (and so, by the parent-death signal, its children) when
@@ -157,16 +164,16 @@ fn the_default_graph_runs_end_to_end_within_limits() {
         assert!(Instant::now() < end, "hexacue run did not finish in 90 s");
         legs.drain(|f| leg_frames.push(f)).expect("legs");
         poses.drain(|f| pose_frames.push(f)).expect("poses");
-        // Until all six have named themselves (the last one spawned
+        // Until all seven have named themselves (the last one spawned
         // may still be starting).
-        let complete = names.len() == 6 && names.iter().all(|n| n.starts_with("hexacue-"));
+        let complete = names.len() == 7 && names.iter().all(|n| n.starts_with("hexacue-"));
         if !complete && !leg_frames.is_empty() {
             names = child_comms(launcher.child().id());
             names.sort();
         }
         std::thread::sleep(Duration::from_millis(10));
     }
-    // The six processes ran under their names (one binary, PR_SET_NAME;
+    // The seven processes ran under their names (one binary, PR_SET_NAME;
     // the kernel keeps 15 bytes).
     assert_eq!(
         names,
@@ -176,6 +183,7 @@ fn the_default_graph_runs_end_to_end_within_limits() {
             "hexacue-kinemat",
             "hexacue-recorde",
             "hexacue-servo",
+            "hexacue-visual",
             "hexacue-washout"
         ],
         "process names while running"
@@ -305,11 +313,12 @@ fn the_default_graph_runs_end_to_end_within_limits() {
     );
     assert!(count("driver_input") as u64 >= input);
     assert_eq!(count("washout_tuning"), pose_frames.len(), "washout_tuning");
-    for t in ["vehicle_motion", "servo_feedback"] {
+    for t in ["vehicle_motion", "servo_feedback", "input_source"] {
         assert!(count(t) as u64 >= input, "{t}: {}", count(t));
     }
     for n in [
         "recorder",
+        "visual",
         "servo",
         "kinematics",
         "washout",
@@ -523,7 +532,11 @@ fn a_killed_stage_is_restarted_and_sigint_parks_then_stops_cleanly() {
     assert_eq!(summary["ended_by"], "signal");
     // A clean stop: no child left, no iceoryx2 file of the prefix left.
     let pids = started_pids(&stderr);
-    assert_eq!(pids.len(), 6, "five started, one restarted: {stderr}");
+    assert_eq!(
+        pids.len(),
+        7,
+        "six started (the visual link too), one restarted: {stderr}"
+    );
     assert!(pids.contains(&washout));
     for pid in pids {
         assert!(!alive(pid), "process {pid} outlived the launcher");

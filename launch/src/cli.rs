@@ -81,6 +81,9 @@ pub enum Command {
     /// Benchmarks: `bench jitter`, the graph's timing against a probe and a
     /// bare iceoryx2 chain measured in the same run.
     Bench(crate::bench::BenchArgs),
+    /// Input sources: `hexacue input probe --device PATH | --outsim ADDR`.
+    #[command(subcommand)]
+    Input(crate::probe::InputCommand),
     /// Run one process of the graph (what `hexacue run` starts; for
     /// launch/manual.sh and debugging).
     #[command(subcommand, hide = true)]
@@ -109,6 +112,9 @@ pub enum NodeCommand {
     Servo(hexacue_servo::node::NodeArgs),
     /// The recorder: every topic into MCAP files (not in the frame path).
     Recorder(hexacue_recorder::node::NodeArgs),
+    /// The visual-system link: vehicle and platform pose datagrams over UDP
+    /// (not in the frame path).
+    Visual(hexacue_visual::node::NodeArgs),
 }
 
 impl NodeCommand {
@@ -121,6 +127,7 @@ impl NodeCommand {
             NodeCommand::Kinematics(_) => StageKind::Kinematics,
             NodeCommand::Servo(_) => StageKind::Servo,
             NodeCommand::Recorder(_) => StageKind::Recorder,
+            NodeCommand::Visual(_) => StageKind::Visual,
         }
     }
 
@@ -133,6 +140,7 @@ impl NodeCommand {
             NodeCommand::Kinematics(a) => hexacue_kinematics::node::run(cfg, &a),
             NodeCommand::Servo(a) => hexacue_servo::node::run(cfg, &a),
             NodeCommand::Recorder(a) => hexacue_recorder::node::run(cfg, &a),
+            NodeCommand::Visual(a) => hexacue_visual::node::run(cfg, &a),
         }
     }
 
@@ -209,6 +217,7 @@ fn dispatch(cli: Cli) -> Result<i32> {
         Command::Report(args) => crate::report::report_command(&args),
         Command::Top(args) => crate::top::top_command(&args),
         Command::Bench(args) => crate::bench::bench_command(args, &global),
+        Command::Input(crate::probe::InputCommand::Probe(args)) => crate::probe::run(&cfg, &args),
         Command::Node(node) => node.run(cfg).map(|()| exit::OK),
     }
 }

@@ -46,7 +46,7 @@ pub struct SoakArgs {
     /// Write the report as JSON to FILE.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-    /// Keep each run's launcher log (stderr) in this directory.
+    /// Keep each run's launcher log (stderr) and recording in this directory.
     #[arg(long, value_name = "DIR")]
     pub logs: Option<PathBuf>,
 }
@@ -492,9 +492,17 @@ fn one_run(
         MONITOR_BUFFER,
         None,
     )?;
+    // The recorder stays in the graph (it is one of the processes a fault
+    // can hit); its files go next to the run's log, not into the cwd.
+    let record = match &args.logs {
+        Some(l) => l.join(format!("run{run}-recording")),
+        None => dir.join(format!("run{run}-recording")),
+    };
     let mut cmd = Command::new("/proc/self/exe");
     cmd.args(["run", "--quiet", "--prefix", &prefix, "--summary-json"])
-        .arg(&json);
+        .arg(&json)
+        .arg("--record")
+        .arg(&record);
     if let Some(d) = args.duration {
         // A fixed length: the ride loops until then.
         cmd.arg("--duration")

@@ -13,8 +13,9 @@ use super::{OutputKind, Source, SourceFrame};
 /// Why the configured source could not be set up.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SourceError {
-    /// `input.scenario` did not load.
-    #[error("input.scenario: {0}")]
+    /// `input.scenario` (or `--scenario`) did not load; the message is the
+    /// scenario's own, the same `hexacue sim` prints.
+    #[error(transparent)]
     Scenario(#[from] ScenarioError),
     /// The OutSim listener did not start.
     #[error(transparent)]
@@ -33,6 +34,18 @@ pub enum AnySource {
     Joystick(JoystickSource),
     /// `input.source = "outsim"`.
     OutSim(OutSimSource),
+}
+
+impl SourceError {
+    /// True when the user must fix the config (exit code 2): a scenario
+    /// that does not load, a bind address that does not parse. A bind that
+    /// fails (port in use) is a runtime failure.
+    pub fn is_usage(&self) -> bool {
+        matches!(
+            self,
+            SourceError::Scenario(_) | SourceError::OutSim(OutSimError::BadAddress(_))
+        )
+    }
 }
 
 impl AnySource {
@@ -91,6 +104,7 @@ mod tests {
         cfg.input.source = SourceKind::Scenario;
         cfg.input.scenario = "builtin:nope".into();
         let e = AnySource::from_config(&cfg, AtEnd::Hold).expect_err("unknown");
-        assert!(e.to_string().contains("input.scenario"), "{e}");
+        assert!(matches!(e, SourceError::Scenario(_)) && e.is_usage(), "{e}");
+        assert!(e.to_string().contains("nope"), "{e}");
     }
 }

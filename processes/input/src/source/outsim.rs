@@ -5,7 +5,7 @@
 //! 127.0.0.1:4123). Each poll drains what arrived (bounded), drops datagrams
 //! from senders outside `allowed_sources`, parses each
 //! ([`OutSimPacket::parse`]: size, OutSim2 header, NaN/Inf), checks the
-//! OutSim ID, converts to ISO 8855 and hands it to the [`MotionGuard`],
+//! OutSim ID, converts to ISO 8855 and hands it to the [`TelemetryGuard`],
 //! which resamples to the frame and keeps game nonsense off the platform.
 //! Nothing that arrives can make the source panic or allocate.
 
@@ -14,8 +14,8 @@ use std::net::{IpAddr, SocketAddr, UdpSocket};
 
 use hexacue_common::config::input::OutSimConfig;
 
-use super::motion_guard::{GuardConfig, MotionGuard};
 use super::outsim_packet::OutSimPacket;
+use super::telemetry_guard::{GuardConfig, TelemetryGuard};
 use super::{
     OutputKind, RejectReason, Source, SourceCounters, SourceFlags, SourceFrame, SourceOutput,
 };
@@ -52,8 +52,9 @@ pub struct OutSimSource {
     socket: UdpSocket,
     allowed: Vec<IpAddr>,
     expected_id: Option<i32>,
-    guard: MotionGuard,
+    guard: TelemetryGuard,
     counters: SourceCounters,
+    last_packet: Option<OutSimPacket>,
     buf: [u8; RECV_BUF_LEN],
 }
 
@@ -76,8 +77,9 @@ impl OutSimSource {
             expected_id: i32::try_from(c.expected_id)
                 .ok()
                 .filter(|_| c.expected_id >= 0),
-            guard: MotionGuard::new(GuardConfig::new(c)),
+            guard: TelemetryGuard::new(GuardConfig::new(c)),
             counters: SourceCounters::default(),
+            last_packet: None,
             buf: [0; RECV_BUF_LEN],
         })
     }
@@ -85,6 +87,12 @@ impl OutSimSource {
     /// The bound address (port 0 in the config picks a free one).
     pub fn local_addr(&self) -> Option<SocketAddr> {
         self.socket.local_addr().ok()
+    }
+
+    /// The newest well-formed packet from an allowed sender (raw, in the
+    /// game's axes), for a probe.
+    pub fn last_packet(&self) -> Option<&OutSimPacket> {
+        self.last_packet.as_ref()
     }
 
     /// Counters so far.
@@ -112,6 +120,7 @@ impl OutSimSource {
                 return;
             }
         }
+        self.last_packet = Some(packet);
         self.guard
             .offer(&packet.to_sample(), now_ns, &mut self.counters);
     }
