@@ -12,12 +12,15 @@
 # HEXACUE: the binary (default target/release/hexacue); PREFIX: graph prefix
 # (default "manual"); DURATION: seconds to ride; RT=1: SCHED_FIFO on CPU 1
 # rising along the chain (input 80 ... servo 84, as launch/default.toml) with
-# mlockall, where permitted (each process warns once where not).
+# mlockall, where permitted (each process warns once where not); RECORD=DIR:
+# record the run into DIR (default: runs/manual-<prefix>; RECORD= leaves the
+# recorder out). The visual link sends to the config's addresses (127.0.0.1).
 set -euo pipefail
 
 HEXACUE=${HEXACUE:-target/release/hexacue}
 PREFIX=${PREFIX:-manual}
 DURATION=${DURATION:-20}
+RECORD=${RECORD-runs/manual-$PREFIX}
 declare -A PRIO=([input]=80 [dynamics]=81 [washout]=82 [kinematics]=83 [servo]=84)
 rt_args() {
     if [[ "${RT:-0}" == 1 ]]; then
@@ -26,7 +29,7 @@ rt_args() {
 }
 
 declare -A PID=()
-STOP_ORDER=(input dynamics washout kinematics servo)
+STOP_ORDER=(input dynamics washout kinematics servo visual recorder)
 
 stop_all() {
     for name in "${STOP_ORDER[@]}"; do
@@ -49,7 +52,7 @@ wait_ready() {
     for _ in $(seq 50); do
         # (no supervisor answers before kinematics is up: ignore the status)
         out=$(ctl status --timeout-ms 100 2>/dev/null || true)
-        if grep -Eq "^  $name +[a-z]+ +(ready|running|starved|finished)" <<<"$out"; then
+        if grep -Eq "^  $name +[a-z]+ +(ready|running|starved|finished|idle)" <<<"$out"; then
             echo "manual.sh: $name ready (pid ${PID[$name]})"
             return 0
         fi
@@ -59,7 +62,8 @@ wait_ready() {
     return 1
 }
 
-# Consumers first, as in the launch file.
+# Consumers first, as in the launch file (the recorder first of all, so it
+# sees every frame).
 start() {
     local name=$1
     shift
@@ -68,6 +72,10 @@ start() {
     PID[$name]=$!
     wait_ready "$name"
 }
+if [[ -n "$RECORD" ]]; then
+    start recorder --dir "$RECORD"
+fi
+start visual
 start servo
 start kinematics
 start washout

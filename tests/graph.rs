@@ -284,8 +284,8 @@ fn the_default_graph_runs_end_to_end_within_limits() {
     // observer saw samples (both subscribed before the first frame, both
     // drained after the last), as many input frames as the input reader
     // says it published in its last status (the launcher stops counting a
-    // frame or two before the input reader stops), no sequence gap, a
-    // status channel per process.
+    // frame or two before the input reader stops), no sequence gap but the
+    // frames the input skipped, a status channel per process.
     let files = crate::mcap_spec::read_dir(&run_dir);
     assert_eq!(files.len(), 1, "one file per recorder start: {files:?}");
     let rec = &files[0].1;
@@ -337,6 +337,14 @@ fn the_default_graph_runs_end_to_end_within_limits() {
             })
             .collect()
     };
+    // A gap in a frame topic's sequence is a frame the input's clock
+    // skipped (a wake-up more than a period late: a host stall, counted in
+    // its `frames_lost`), never one the recorder missed: the numbers missing
+    // on every frame topic add up to exactly the skipped frames (0 in a run
+    // without a stall).
+    let skipped = last_input_status["frames_lost"]
+        .as_u64()
+        .expect("input frames_lost");
     for t in [
         "driver_input",
         "vehicle_motion",
@@ -344,22 +352,30 @@ fn the_default_graph_runs_end_to_end_within_limits() {
         "washout_tuning",
     ] {
         let s = seqs(t);
-        assert!(
-            s.windows(2).all(|w| w[1] == w[0] + 1),
-            "{t}: a sequence gap"
+        assert!(s.windows(2).all(|w| w[1] > w[0]), "{t}: out of order");
+        let missing: u64 = s.windows(2).map(|w| w[1] - w[0] - 1).sum();
+        assert_eq!(
+            missing, skipped,
+            "{t}: sequence gaps beyond the skipped frames"
         );
     }
     // The recorder's own gap count agrees, and so does the mcap crate.
     let recording = hexacue_recorder::read::Recording::open(&run_dir).expect("recording");
     assert!(recording.truncated.is_empty(), "{:?}", recording.truncated);
     assert!(
-        recording.gaps().iter().all(|(_, g)| *g == 0),
-        "{:?}",
+        recording
+            .gaps()
+            .iter()
+            .all(|(_, g)| *g == 0 || *g == skipped),
+        "{:?} (input skipped {skipped})",
         recording.gaps()
     );
     assert_eq!(recording.messages("leg_command").len(), leg_frames.len());
     let stats = &recording.metadata["hexacue.recorder"];
-    assert!(stats["driver_input"].contains("\"gaps\":0"), "{stats:?}");
+    assert!(
+        stats["driver_input"].contains(&format!("\"gaps\":{skipped}")),
+        "{stats:?}"
+    );
     assert!(recording.metadata["hexacue.config"]["toml"].contains("[washout]"));
     let recorder = summary["processes"]
         .as_array()
