@@ -132,12 +132,19 @@ pub struct CsvWriter<W: Write> {
     out: W,
     servo: bool,
     line: Vec<u8>,
+    buf: ryu::Buffer,
 }
 
-/// Append `v` as `{}` formats it (shortest round-trip), with a fast path for
-/// whole numbers (codes, states, zeros), which print like integers.
-fn put(line: &mut Vec<u8>, v: f64) {
-    if v.fract() == 0.0 && v.abs() < 1e15 && !(v == 0.0 && v.is_sign_negative()) {
+/// Append `v` as `{}` formats it (shortest round-trip, never an exponent),
+/// with a fast path for whole numbers (codes, states, zeros), which print
+/// like integers, and the shortest digits of the others from `ryu` (several
+/// times faster than `core::fmt`), laid out as `{}` lays them out.
+fn put(line: &mut Vec<u8>, buf: &mut ryu::Buffer, v: f64) {
+    let a = v.abs();
+    // Whole (a cast and back instead of `f64::fract`, a library call on
+    // baseline x86-64).
+    let whole = a < 1e15 && (v as i64) as f64 == v;
+    if whole && !(v == 0.0 && v.is_sign_negative()) {
         let mut n = v as i64;
         if n < 0 {
             line.push(b'-');
@@ -154,9 +161,76 @@ fn put(line: &mut Vec<u8>, v: f64) {
             }
         }
         line.extend_from_slice(&digits[k..]);
+    } else if (1e-5..1e15).contains(&a) {
+        // Not whole, and within ryu's plain range (`1e-5 ≤ |v| < 1e16`):
+        // its text is `{}`'s.
+        line.extend_from_slice(buf.format_finite(v).as_bytes());
+    } else if v.is_finite() && v != 0.0 {
+        put_ryu(line, buf.format_finite(v).as_bytes());
     } else {
-        // Writing into a Vec cannot fail.
+        // NaN, ±inf, −0 (never in a ride; kept exact). Writing into a Vec
+        // cannot fail.
         let _ = write!(line, "{v}");
+    }
+}
+
+/// Append ryu's text `s` of a finite non-zero number in `{}`'s layout:
+/// plain decimal, no exponent, no `.0` on whole numbers. Ryu writes
+/// `d.ddde±x` outside `1e-5 ≤ |v| < 1e16` and plain decimal within.
+fn put_ryu(line: &mut Vec<u8>, s: &[u8]) {
+    let Some(e_at) = s.iter().position(|&c| c == b'e') else {
+        // Plain already; a whole number (only ≥ 1e15 gets here) ends in ".0".
+        let s = s.strip_suffix(b".0").unwrap_or(s);
+        line.extend_from_slice(s);
+        return;
+    };
+    let (mantissa, exp) = (&s[..e_at], &s[e_at + 1..]);
+    let (negative, mantissa) = match mantissa.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, mantissa),
+    };
+    let (exp_negative, exp_digits) = match exp.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, exp),
+    };
+    let mut e: i32 = 0;
+    for &c in exp_digits {
+        e = e * 10 + i32::from(c - b'0');
+    }
+    if exp_negative {
+        e = -e;
+    }
+    // Significant digits d1 d2 … dn: the value is d1.d2…dn × 10^e.
+    let mut digits = [0u8; 17];
+    let mut n = 0;
+    for &c in mantissa {
+        if c != b'.' && n < digits.len() {
+            digits[n] = c;
+            n += 1;
+        }
+    }
+    let digits = &digits[..n];
+    if negative {
+        line.push(b'-');
+    }
+    if e < 0 {
+        line.extend_from_slice(b"0.");
+        for _ in 0..(-e - 1) {
+            line.push(b'0');
+        }
+        line.extend_from_slice(digits);
+    } else {
+        let int_len = e as usize + 1;
+        if int_len >= n {
+            line.extend_from_slice(digits);
+            for _ in n..int_len {
+                line.push(b'0');
+            }
+        } else {
+            line.extend_from_slice(&digits[..int_len]);
+            line.push(b'.');
+            line.extend_from_slice(&digits[int_len..]);
+        }
     }
 }
 
@@ -172,24 +246,26 @@ impl<W: Write> CsvWriter<W> {
             out,
             servo,
             line: Vec::with_capacity(4096),
+            buf: ryu::Buffer::new(),
         })
     }
 
     /// Write one frame (shortest round-trip float formatting: deterministic).
     pub fn row(&mut self, r: &FrameRecord) -> std::io::Result<()> {
         let line = &mut self.line;
+        let buf = &mut self.buf;
         line.clear();
         for (i, (_, get)) in COLUMNS.iter().enumerate() {
             if i > 0 {
                 line.push(b',');
             }
-            put(line, get(r));
+            put(line, buf, get(r));
         }
         if self.servo {
             let s = r.servo.unwrap_or_default();
             for (_, get) in SERVO_COLUMNS {
                 line.push(b',');
-                put(line, get(&s));
+                put(line, buf, get(&s));
             }
         }
         line.push(b'\n');
@@ -206,6 +282,36 @@ impl<W: Write> CsvWriter<W> {
 #[cfg(test)]
 mod tests {
     use super::put;
+
+    #[test]
+    fn floats_print_like_display() {
+        // A deterministic spread over every exponent and many mantissas.
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut buf = ryu::Buffer::new();
+        let mut ties = 0;
+        for _ in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            // Random bits, and values of a ride's magnitude.
+            let w = (x >> 11) as f64 / (1u64 << 53) as f64 * 20.0 - 10.0;
+            for v in [f64::from_bits(x), w] {
+                let mut line = Vec::new();
+                put(&mut line, &mut buf, v);
+                let got = String::from_utf8(line).expect("ascii");
+                let want = format!("{v}");
+                if got != want {
+                    // Only a tie between two shortest candidates may differ
+                    // (ryu rounds it to even): same length, same value.
+                    assert_eq!(got.len(), want.len(), "{v:?}: {got} vs {want}");
+                    assert!(!got.contains('e'), "{got}");
+                    assert_eq!(got.parse::<f64>().ok(), Some(v), "{got}");
+                    ties += 1;
+                }
+            }
+        }
+        assert!(ties < 100, "{ties} ties");
+    }
 
     #[test]
     fn the_fast_path_prints_like_display() {
@@ -227,9 +333,23 @@ mod tests {
             -f64::INFINITY,
             0.1 + 0.2,
             4503599627370496.0,
+            1e15 + 0.5,
+            123456789012345.6,
+            1e16,
+            -2.5e16,
+            9_999_999_999_999_998.0,
+            1e-5,
+            9.99e-6,
+            -1.5e-300,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::MAX,
+            0.017453292519943295,
+            -0.9876543210123,
+            1.2345e-4,
         ] {
             let mut line = Vec::new();
-            put(&mut line, v);
+            put(&mut line, &mut ryu::Buffer::new(), v);
             assert_eq!(
                 String::from_utf8(line).expect("ascii"),
                 format!("{v}"),

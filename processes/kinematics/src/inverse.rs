@@ -2,7 +2,7 @@
 //! number.
 
 use hexacue_common::Pose;
-use nalgebra::{Matrix6, Rotation3, Vector3};
+use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3};
 
 use crate::StewartPlatform;
 
@@ -27,6 +27,12 @@ impl StewartPlatform {
     /// A non-finite pose gives non-finite lengths.
     pub fn inverse(&self, pose: &Pose) -> [f64; 6] {
         self.legs_from(&pose.rotation(), &self.origin(pose))
+    }
+
+    /// [`Self::inverse`] with the pose's rotation matrix `R = Rz·Ry·Rx`
+    /// already computed by the caller (no trigonometry here).
+    pub fn inverse_with_rotation(&self, pose: &Pose, rot: &Matrix3<f64>) -> [f64; 6] {
+        self.legs_from(&Rotation3::from_matrix_unchecked(*rot), &self.origin(pose))
     }
 
     /// Leg lengths and Jacobian at `pose` in one pass.

@@ -39,6 +39,34 @@ mod sw {
     pub const FOLLOWING_ERROR: u16 = 1 << 13;
 }
 
+/// The monitoring thresholds, copied out of [`crate::params::HotConstants`]
+/// for [`ServoAxis::monitor`] (which mutates the axis while it reads them).
+#[derive(Clone, Copy)]
+struct Thresholds {
+    overvoltage_v: f64,
+    undervoltage_v: f64,
+    overcurrent_sq: f64,
+    i2t_budget: f64,
+    fe_limit_m: f64,
+    quick_stop_decel: f64,
+    standstill_mps: f64,
+}
+
+impl Thresholds {
+    #[inline]
+    fn of(h: &crate::params::HotConstants) -> Self {
+        Thresholds {
+            overvoltage_v: h.overvoltage_v,
+            undervoltage_v: h.undervoltage_v,
+            overcurrent_sq: h.overcurrent_sq,
+            i2t_budget: h.i2t_budget,
+            fe_limit_m: h.fe_limit_m,
+            quick_stop_decel: h.quick_stop_decel,
+            standstill_mps: h.standstill_mps,
+        }
+    }
+}
+
 /// One servo axis (drive + motor + ball screw). See the crate overview.
 #[derive(Debug, Clone)]
 pub struct ServoAxis {
@@ -77,8 +105,11 @@ pub struct ServoAxis {
     motor: Pmsm,
     torque_nm: f64,
     bus: DcBus,
-    energy_j: f64,
-    i2_dt_a2s: f64,
+    /// `Σ (v_d·i_d + v_q·i_q)` over the substeps of this speed-loop period
+    /// (the inverter power is 1.5 times its mean), W.
+    power_sum_w: f64,
+    /// `Σ |i|²` over the substeps of this speed-loop period, A².
+    i2_sum_a2: f64,
     brake: Brake,
     i2t_a2s: f64,
 }
@@ -136,8 +167,8 @@ impl ServoAxis {
             motor: Pmsm::default(),
             torque_nm: 0.0,
             bus,
-            energy_j: 0.0,
-            i2_dt_a2s: 0.0,
+            power_sum_w: 0.0,
+            i2_sum_a2: 0.0,
             brake: Brake::default(),
             i2t_a2s: 0.0,
             p,
@@ -303,12 +334,11 @@ impl ServoAxis {
         };
         self.since_setpoint_s += dt;
         let w_true = self.v_mps * self.p.k_rad_per_m;
-        let inv_bus_v = self.bus.inv_v();
 
         // Measurements at the start of the substep: the encoder is read at
         // the speed-loop rate (position ticks are a subset of speed ticks).
-        let t_speed = dt * f64::from(self.p.speed_div);
-        let t_position = dt * f64::from(self.p.position_div);
+        let t_speed = self.p.hot.t_speed;
+        let t_position = self.p.hot.t_position;
         let theta_q = if speed_tick {
             let th = self.theta_quantized();
             self.w_meas = (th - self.theta_q_last) * self.p.hot.inv_speed_period;
@@ -369,7 +399,7 @@ impl ServoAxis {
             let (vd, vq) = self.v_applied;
             self.motor.step(&self.p, vd, vq, self.p.pole_pairs * w_true);
             self.v_applied = self.v_next;
-            self.energy_j += 1.5 * (vd * self.motor.id_a + vq * self.motor.iq_a) * dt;
+            self.power_sum_w += vd * self.motor.id_a + vq * self.motor.iq_a;
             self.torque_nm = self.motor.torque_nm(&self.p);
         } else {
             if position_tick {
@@ -378,16 +408,18 @@ impl ServoAxis {
             }
         }
 
-        self.i2_dt_a2s += self.motor.magnitude_sq_a2() * dt;
+        self.i2_sum_a2 += self.motor.magnitude_sq_a2();
         // DC bus (R·C ≈ 0.56 ms) and I²t integrate at the speed-loop rate
-        // with the energy and i²·dt summed over its substeps.
+        // with the mean inverter power and the i²·dt of its substeps (the
+        // sums scaled once per period, not once per substep).
         if self.speed_count == 0 {
-            self.bus
-                .step(&self.p.hot, self.energy_j / t_speed, inv_bus_v, t_speed);
-            self.i2t_a2s =
-                (self.i2t_a2s + self.i2_dt_a2s - self.p.hot.i_rated_sq * t_speed).max(0.0);
-            self.energy_j = 0.0;
-            self.i2_dt_a2s = 0.0;
+            let h = &self.p.hot;
+            let inv_bus_v = self.bus.inv_v();
+            let p_inv = self.power_sum_w * h.power_mean_scale;
+            self.bus.step(h, p_inv, inv_bus_v, t_speed);
+            self.i2t_a2s = (self.i2t_a2s + self.i2_sum_a2 * dt - h.i_rated_sq_t_speed).max(0.0);
+            self.power_sum_w = 0.0;
+            self.i2_sum_a2 = 0.0;
         }
 
         let f_screw = screw_force_n(&self.p, self.torque_nm, self.v_mps);
@@ -517,7 +549,8 @@ impl ServoAxis {
 
     /// Fault detection and the end of stopping ramps.
     fn monitor(&mut self, dt: f64) {
-        let h = self.p.hot;
+        // The thresholds read here (not a copy of all the hot constants).
+        let h = Thresholds::of(&self.p.hot);
         let powered = matches!(
             self.state,
             DriveState::SwitchedOn | DriveState::OperationEnabled | DriveState::QuickStopActive

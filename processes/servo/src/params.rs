@@ -119,6 +119,15 @@ pub struct HotConstants {
     pub counts_per_rad: f64,
     /// `1/(speed-loop period)`, 1/s.
     pub inv_speed_period: f64,
+    /// Speed-loop period `dt·speed_div`, s.
+    pub t_speed: f64,
+    /// Position-loop period `dt·position_div`, s.
+    pub t_position: f64,
+    /// `1.5·dt/t_speed = 1.5/speed_div`: the mean inverter power of a
+    /// speed-loop period from its substeps' `Σ (v_d·i_d + v_q·i_q)`.
+    pub power_mean_scale: f64,
+    /// `I_rated²·t_speed`, A²·s.
+    pub i_rated_sq_t_speed: f64,
     /// I²t budget `(I_max² − I_rated²)·t_peak`, A²·s.
     pub i2t_budget: f64,
     /// `I_rated²`, A².
@@ -224,6 +233,10 @@ impl DriveParams {
             inv_k: 1.0 / k,
             counts_per_rad: 2f64.powi(c.encoder_bits as i32) / TAU,
             inv_speed_period: 1.0 / (dt * f64::from(speed_div)),
+            t_speed: dt * f64::from(speed_div),
+            t_position: dt * f64::from(position_div),
+            power_mean_scale: 1.5 / f64::from(speed_div),
+            i_rated_sq_t_speed: i_rated * i_rated * (dt * f64::from(speed_div)),
             i2t_budget: (i_max * i_max - i_rated * i_rated) * f.i2t_peak_time_s,
             i_rated_sq: i_rated * i_rated,
             overcurrent_sq: f.overcurrent_a * f.overcurrent_a,

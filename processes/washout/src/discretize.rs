@@ -106,8 +106,11 @@ impl Foh2 {
         let nu = (a1.abs() + a0.abs().sqrt()) * t;
         let mut squarings = 0;
         let mut ts = t;
-        while nu * ts / t > 0.5 && squarings < 60 {
+        // ν·ts/t, halved exactly with ts (no division per halving).
+        let mut nu_s = nu;
+        while nu_s > 0.5 && squarings < 60 {
             ts *= 0.5;
+            nu_s *= 0.5;
             squarings += 1;
         }
         // M' = A·ts: tr(M') = −a1·ts, det(M') = a0·ts².

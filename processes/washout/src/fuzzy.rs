@@ -55,10 +55,15 @@ pub(crate) mod input {
 
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 struct Rule {
-    conditions: [(u8, u8); MAX_CONDITIONS],
-    n_conditions: u8,
+    /// Flat membership index `input·5 + set` of the first condition (every
+    /// rule has one).
+    first: u8,
+    /// Flat indices of the further `and`-joined conditions.
+    rest: [u8; MAX_CONDITIONS - 1],
+    n_rest: u8,
     output: u8,
-    output_set: u8,
+    /// The output set's singleton centre.
+    centre: f64,
 }
 
 /// Compiled fuzzy system; [`FuzzyEngine::evaluate`] does not allocate.
@@ -68,10 +73,11 @@ pub(crate) struct FuzzyEngine {
     centres: [[f64; 5]; N_INPUTS],
     /// Set index (0..5 as in the config) of each ascending position.
     set_at: [[u8; 5]; N_INPUTS],
+    /// The rules grouped by output (stable: in file order within a group).
     rules: [Rule; MAX_RULES],
-    n_rules: usize,
-    /// Output singleton centres per set VS … VB.
-    out_centres: [[f64; 5]; N_OUTPUTS],
+    /// End of each output's group in `rules` (its start is the previous
+    /// group's end).
+    group_end: [usize; N_OUTPUTS],
     /// Output when no rule fires.
     fallback: [f64; N_OUTPUTS],
 }
@@ -132,17 +138,31 @@ impl FuzzyEngine {
                 set_at[i][j] = set as u8;
             }
         }
+        let out_centres = output_centres(cfg);
         let mut rules = [Rule::default(); MAX_RULES];
         for (slot, r) in rules.iter_mut().zip(&parsed) {
-            for (k, &(inp, set)) in r.conditions.iter().enumerate() {
-                slot.conditions[k] = (inp as u8, set as u8);
+            let flat = |&(inp, set): &(usize, usize)| (inp * 5 + set) as u8;
+            // The parser gives every rule at least one condition.
+            slot.first = r.conditions.first().map_or(0, flat);
+            for (k, c) in r.conditions.iter().skip(1).enumerate() {
+                slot.rest[k] = flat(c);
             }
-            slot.n_conditions = r.conditions.len() as u8;
+            slot.n_rest = r.conditions.len().saturating_sub(1) as u8;
             slot.output = r.output as u8;
-            slot.output_set = r.output_set as u8;
+            slot.centre = out_centres[r.output][r.output_set];
+        }
+        // Group by output, keeping the file order within each group: every
+        // output's sums then add the same terms in the same order as
+        // before, in registers instead of through memory.
+        rules[..parsed.len()].sort_by_key(|r| r.output);
+        let mut group_end = [0; N_OUTPUTS];
+        for (o, end) in group_end.iter_mut().enumerate() {
+            *end = rules[..parsed.len()]
+                .iter()
+                .filter(|r| usize::from(r.output) <= o)
+                .count();
         }
         let ranges = output_ranges(cfg);
-        let out_centres = output_centres(cfg);
         let mut fallback = [0.0; N_OUTPUTS];
         for o in 0..N_OUTPUTS {
             fallback[o] = fixed[o].clamp(ranges[o].0, ranges[o].1);
@@ -151,8 +171,7 @@ impl FuzzyEngine {
             centres,
             set_at,
             rules,
-            n_rules: parsed.len(),
-            out_centres,
+            group_end,
             fallback,
         })
     }
@@ -186,23 +205,26 @@ impl FuzzyEngine {
     /// Every output from the inputs.
     pub fn evaluate(&self, inputs: &[f64; N_INPUTS]) -> [f64; N_OUTPUTS] {
         let mu = self.memberships(inputs);
-        let mut num = [0.0; N_OUTPUTS];
-        let mut den = [0.0; N_OUTPUTS];
-        for r in &self.rules[..self.n_rules] {
-            let mut w: f64 = 1.0;
-            for &(inp, set) in &r.conditions[..r.n_conditions as usize] {
-                w = w.min(mu[inp as usize][set as usize]);
-            }
-            // No `w == 0` shortcut: a branch-free accumulation is faster
-            // than a data-dependent skip over the idle rules.
-            let o = r.output as usize;
-            num[o] += w * self.out_centres[o][r.output_set as usize];
-            den[o] += w;
-        }
+        let mu = mu.as_flattened();
         let mut y = self.fallback;
+        let mut start = 0;
         for o in 0..N_OUTPUTS {
-            if den[o] > 1e-12 {
-                y[o] = num[o] / den[o];
+            let end = self.group_end[o];
+            let (mut num, mut den) = (0.0, 0.0);
+            for r in &self.rules[start..end] {
+                // min-AND (`1.min(μ) = μ`: memberships lie in [0, 1]).
+                let mut w: f64 = mu[usize::from(r.first)];
+                for &c in &r.rest[..usize::from(r.n_rest)] {
+                    w = w.min(mu[usize::from(c)]);
+                }
+                // No `w == 0` shortcut: a branch-free accumulation is faster
+                // than a data-dependent skip over the idle rules.
+                num += w * r.centre;
+                den += w;
+            }
+            start = end;
+            if den > 1e-12 {
+                y[o] = num / den;
             }
         }
         y

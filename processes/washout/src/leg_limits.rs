@@ -40,6 +40,8 @@ pub(crate) struct LegLimits {
     v_max: f64,
     a_max: f64,
     j_max: f64,
+    /// Quotients of the limits, computed once (divisions are slow).
+    k: Quotients,
     p: [f64; 6],
     v: [f64; 6],
     a: [f64; 6],
@@ -66,6 +68,15 @@ impl LegLimits {
             v_max,
             a_max,
             j_max,
+            k: Quotients {
+                inv_dt: 1.0 / dt,
+                inv_j: 1.0 / j_max,
+                two_over_j: 2.0 / j_max,
+                rest_gain: a_max * a_max / (2.0 * j_max),
+                inv_2a: 1.0 / (2.0 * a_max),
+                c: a_max / (2.0 * j_max),
+                two_over_a: 2.0 / a_max,
+            },
             p,
             v: [0.0; 6],
             a: [0.0; 6],
@@ -91,9 +102,9 @@ impl LegLimits {
     fn ease(&self, room: f64) -> f64 {
         if room >= 0.0 {
             let j = self.j_max;
-            j * ((self.dt * self.dt + 2.0 * room / j).sqrt() - self.dt)
+            j * ((self.dt * self.dt + room * self.k.two_over_j).sqrt() - self.dt)
         } else {
-            room / self.dt
+            room * self.k.inv_dt
         }
     }
 
@@ -105,8 +116,8 @@ impl LegLimits {
 
     /// Speed from which a jerk-limited stop at `A` covers `d` ≥ 0.
     fn braking_speed(&self, d: f64) -> f64 {
-        let (a, c) = (self.a_max, self.a_max / (2.0 * self.j_max));
-        a * ((c * c + 2.0 * d / a).sqrt() - c)
+        let (a, c) = (self.a_max, self.k.c);
+        a * ((c * c + d * self.k.two_over_a).sqrt() - c)
     }
 
     /// Distance a jerk-limited stop needs from velocity `v` ≥ 0 and
@@ -115,16 +126,17 @@ impl LegLimits {
     /// stopping from `v + A²/2J` instead (an upper bound).
     fn stop_distance(&self, v: f64, a: f64) -> f64 {
         let (jm, am) = (self.j_max, self.a_max);
-        let v = v.max(0.0) + am * am / (2.0 * jm);
+        let k = &self.k;
+        let v = v.max(0.0) + k.rest_gain;
         // Phase 1: a → −A at −J, until t1, unless the leg stops before.
-        let t1 = ((a + am) / jm).max(0.0);
+        let t1 = ((a + am) * k.inv_j).max(0.0);
         let v1 = v + a * t1 - 0.5 * jm * t1 * t1;
         if v1 <= 0.0 {
-            let t = (a + (a * a + 2.0 * jm * v).sqrt()) / jm;
-            return v * t + 0.5 * a * t * t - jm * t * t * t / 6.0;
+            let t = (a + (a * a + 2.0 * jm * v).sqrt()) * k.inv_j;
+            return v * t + 0.5 * a * t * t - jm * t * t * t * (1.0 / 6.0);
         }
-        let d1 = v * t1 + 0.5 * a * t1 * t1 - jm * t1 * t1 * t1 / 6.0;
-        d1 + v1 * v1 / (2.0 * am)
+        let d1 = v * t1 + 0.5 * a * t1 * t1 - jm * t1 * t1 * t1 * (1.0 / 6.0);
+        d1 + v1 * v1 * k.inv_2a
     }
 
     /// Largest acceleration in `[lo, hi]` after which a stop toward the
@@ -165,16 +177,17 @@ impl LegLimits {
         for i in 0..6 {
             let (p, v, a) = (self.p[i], self.v[i], self.a[i]);
             let r = if target[i].is_finite() { target[i] } else { p };
-            let v_r = ((r - self.r[i]) / dt).clamp(-self.v_max, self.v_max);
+            let inv_dt = self.k.inv_dt;
+            let v_r = ((r - self.r[i]) * inv_dt).clamp(-self.v_max, self.v_max);
             self.r[i] = r;
             let e = r - p - v_r * dt;
             let w_gap = self.braking_speed(e.abs());
-            let w = if e.abs() / dt <= w_gap {
-                e / dt
+            let w = if e.abs() * inv_dt <= w_gap {
+                e * inv_dt
             } else {
                 e.signum() * w_gap
             };
-            let a_des = (v_r + w - v) / dt;
+            let a_des = (v_r + w - v) * inv_dt;
             // Safety bounds: acceleration, velocity and length, eased.
             let safe_hi = self.a_max.min(self.ease(self.v_max - v));
             let safe_lo = (-self.a_max).max(-self.ease(self.v_max + v));
@@ -199,6 +212,25 @@ impl LegLimits {
         }
         deviated
     }
+}
+
+/// The limits' quotients [`LegLimits`] uses every frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Quotients {
+    /// `1/dt`, 1/s.
+    inv_dt: f64,
+    /// `1/J`.
+    inv_j: f64,
+    /// `2/J`.
+    two_over_j: f64,
+    /// `A²/2J`: the velocity a stop from rest is padded with, m/s.
+    rest_gain: f64,
+    /// `1/(2A)`.
+    inv_2a: f64,
+    /// `A/(2J)`, s.
+    c: f64,
+    /// `2/A`.
+    two_over_a: f64,
 }
 
 #[cfg(test)]

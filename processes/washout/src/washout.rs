@@ -282,7 +282,7 @@ impl Washout {
         let (next_margins, mut r) = self.margins.normalised_and_rotation(&self.pose);
         self.pose_margins = next_margins;
         // The last stage: inside the workspace and the leg limits.
-        let (command, ws) = self.workspace.step(&self.pose);
+        let (command, ws) = self.workspace.step(&self.pose, &r);
         let mut a = Vector3::from(accel);
         if ws.scale != 1.0 || ws.limited {
             r = command.rotation().into_inner();

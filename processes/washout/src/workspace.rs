@@ -26,6 +26,7 @@
 use hexacue_common::config::workspace::WorkspaceConfig;
 use hexacue_common::Pose;
 use hexacue_kinematics::StewartPlatform;
+use nalgebra::Matrix3;
 
 use crate::leg_limits::LegLimits;
 
@@ -132,11 +133,12 @@ impl WorkspaceStage {
     }
 
     /// The commanded pose for the filters' pose `raw`.
-    pub(crate) fn step(&mut self, raw: &Pose) -> (Pose, WorkspaceReport) {
+    /// `raw_rot` is `raw`'s rotation matrix (the caller has it already).
+    pub(crate) fn step(&mut self, raw: &Pose, raw_rot: &Matrix3<f64>) -> (Pose, WorkspaceReport) {
         if !self.enabled {
             return (*raw, WorkspaceReport::default());
         }
-        let mut legs = self.platform.inverse(raw);
+        let mut legs = self.platform.inverse_with_rotation(raw, raw_rot);
         let usage = self.usage(&legs);
         let mut pose = *raw;
         let mut scale = 1.0;
@@ -206,7 +208,7 @@ mod tests {
         for k in 0..=100 {
             let f = f64::from(k) / 100.0;
             let raw = scaled(&p, f);
-            let (out, rep) = s.step(&raw);
+            let (out, rep) = s.step(&raw, raw.rotation().matrix());
             assert_eq!(out, raw);
             assert_eq!(rep.scale, 1.0);
             assert!(!rep.limited);
@@ -227,7 +229,7 @@ mod tests {
                 y_m: 0.1 * yaw,
                 ..Pose::NEUTRAL
             };
-            let (out, rep) = s.step(&raw);
+            let (out, rep) = s.step(&raw, raw.rotation().matrix());
             let u = s.usage(&s.platform.inverse(&out));
             assert!(u < 1.0, "yaw {yaw}: use {u}");
             assert!(u >= last_use - 1e-6, "monotone: {last_use} → {u}");
@@ -251,7 +253,7 @@ mod tests {
         let mut prev_v = [0.0; 6];
         let mut limited = 0;
         for _ in 0..200 {
-            let (out, rep) = s.step(&far);
+            let (out, rep) = s.step(&far, far.rotation().matrix());
             limited += u64::from(rep.limited);
             let legs = rig.inverse(&out);
             for i in 0..6 {

@@ -58,6 +58,8 @@ pub struct StepReport {
 #[derive(Debug, Clone, PartialEq)]
 pub struct LegFilter {
     dt: f64,
+    /// `1/dt`.
+    inv_dt: f64,
     p: [f64; 6],
     v: [f64; 6],
     a: [f64; 6],
@@ -71,6 +73,7 @@ impl LegFilter {
     pub fn new(p: [f64; 6], dt: f64, hard: &HardLimits) -> Self {
         let mut f = LegFilter {
             dt,
+            inv_dt: 1.0 / dt,
             p,
             v: [0.0; 6],
             a: [0.0; 6],
@@ -124,6 +127,7 @@ impl LegFilter {
         hard: &HardLimits,
     ) -> StepReport {
         let mut report = StepReport::default();
+        let k = FrameConstants::new(track, hard);
         for i in 0..6 {
             let (r, vr) = if target[i].is_finite() && v_ref[i].is_finite() {
                 (
@@ -133,7 +137,7 @@ impl LegFilter {
             } else {
                 (self.p[i], 0.0)
             };
-            let (p, v, a, cut) = self.leg_step(i, r, vr, track, hard);
+            let (p, v, a, cut) = self.leg_step(i, r, vr, track, hard, &k);
             report.hard_limited |= cut;
             report.deviated |= (p - r).abs() > EPS_M;
             self.p[i] = p;
@@ -150,18 +154,20 @@ impl LegFilter {
         vr: f64,
         track: &Tracking,
         hard: &HardLimits,
+        k: &FrameConstants,
     ) -> (f64, f64, f64, bool) {
         let dt = self.dt;
+        let inv_dt = self.inv_dt;
         let (p, v, a) = (self.p[i], self.v[i], self.a[i]);
-        let a_t = track.a_mps2.min(hard.a_mps2);
+        let a_t = k.a_t;
         let j = hard.j_mps3;
 
         // Desired speed relative to the target's motion.
         let e_rel = r - p - vr * dt;
         let d = e_rel.abs();
-        let w_curve = braking_speed(d, a_t, j);
-        let w = if d / dt <= w_curve {
-            e_rel / dt
+        let w_curve = a_t * ((k.c * k.c + d * k.two_over_a).sqrt() - k.c);
+        let w = if d * inv_dt <= w_curve {
+            e_rel * inv_dt
         } else {
             e_rel.signum() * w_curve
         };
@@ -172,10 +178,10 @@ impl LegFilter {
         // eased off before a velocity cap (v + a·dt + a²/2J ≤ cap bounds the
         // velocity gained while the acceleration ramps down at J) so reaching
         // the cap needs no acceleration jump either.
-        let a_des = (v_des - v) / dt;
+        let a_des = (v_des - v) * inv_dt;
         let cap_hi = (vr + track.v_rel_mps).min(hard.v_mps);
         let cap_lo = (vr - track.v_rel_mps).max(-hard.v_mps);
-        let ease = |room: f64| j * ((dt * dt + 2.0 * room.max(0.0) / j).sqrt() - dt);
+        let ease = |room: f64| j * ((dt * dt + room.max(0.0) * k.two_over_j).sqrt() - dt);
         let a_hi = ease(cap_hi - v);
         let a_lo = -ease(v - cap_lo);
         let a_cmd = a_des
@@ -185,7 +191,7 @@ impl LegFilter {
         let v_track = v + a_cmd * dt;
 
         // Hard box: acceleration, velocity, braking before the length limits.
-        let (v_lo, v_hi) = self.hard_box(p, v, hard);
+        let (v_lo, v_hi) = self.hard_box(p, v, hard, k);
         let v_new = v_track.clamp(v_lo, v_hi);
         let cut = (v_new - v_track).abs() > 1e-12;
         let p_new = (p + v_new * dt).clamp(hard.lo_m, hard.hi_m);
@@ -194,13 +200,13 @@ impl LegFilter {
     }
 
     /// The interval of next-frame velocities that keep every hard limit.
-    fn hard_box(&self, p: f64, v: f64, hard: &HardLimits) -> (f64, f64) {
+    fn hard_box(&self, p: f64, v: f64, hard: &HardLimits, k: &FrameConstants) -> (f64, f64) {
         let dt = self.dt;
         let amax = hard.a_mps2;
         let to_hi = (hard.hi_m - p).max(0.0);
         let to_lo = (p - hard.lo_m).max(0.0);
         // Largest v with v·dt + v²/(2A) ≤ distance.
-        let stop = |dist: f64| amax * ((dt * dt + 2.0 * dist / amax).sqrt() - dt);
+        let stop = |dist: f64| amax * ((dt * dt + dist * k.two_over_amax).sqrt() - dt);
         let hi = (v + amax * dt).min(hard.v_mps).min(stop(to_hi));
         let lo = (v - amax * dt).max(-hard.v_mps).max(-stop(to_lo));
         if lo <= hi {
@@ -213,8 +219,38 @@ impl LegFilter {
     }
 }
 
+/// The limits' quotients, the same for the six legs of a frame (computed
+/// once instead of as divisions per leg).
+struct FrameConstants {
+    /// Tracking acceleration `a_t = min(tracking, hard)`, m/s².
+    a_t: f64,
+    /// `a_t/(2J)`, s (see [`braking_speed`]).
+    c: f64,
+    /// `2/a_t`, s²/m.
+    two_over_a: f64,
+    /// `2/J`, s³/m.
+    two_over_j: f64,
+    /// `2/A` of the hard limits, s²/m.
+    two_over_amax: f64,
+}
+
+impl FrameConstants {
+    fn new(track: &Tracking, hard: &HardLimits) -> Self {
+        let a_t = track.a_mps2.min(hard.a_mps2);
+        FrameConstants {
+            a_t,
+            c: a_t / (2.0 * hard.j_mps3),
+            two_over_a: 2.0 / a_t,
+            two_over_j: 2.0 / hard.j_mps3,
+            two_over_amax: 2.0 / hard.a_mps2,
+        }
+    }
+}
+
 /// Relative speed from which a stop with deceleration `a` and jerk `j`
-/// covers `d`: the root of `w²/(2a) + w·a/(2j) = d`.
+/// covers `d`: the root of `w²/(2a) + w·a/(2j) = d` (the leg filter inlines
+/// it with its per-frame constants).
+#[cfg(test)]
 fn braking_speed(d: f64, a: f64, j: f64) -> f64 {
     let c = a / (2.0 * j);
     a * ((c * c + 2.0 * d / a).sqrt() - c)
