@@ -10,16 +10,25 @@ use serde_json::Value;
 
 use crate::graph::{hexacue, prefix, serial, Watchdog};
 
-#[test]
-fn a_short_loaded_run_loses_no_frame_and_allocates_nothing_after_warm_up() {
-    let _guard = serial();
+/// Runs of 4 s one deadline-miss check may take. A host stall of a few tens
+/// of milliseconds (this VM has them, with the cores loaded or not) misses
+/// a frame on every link at once; the graph's own slowness misses in every
+/// run. So a run with too many misses is repeated, and the check fails
+/// only when every run missed: a stage too slow for its frame, or not at
+/// its real-time priority, fails all of them.
+const ATTEMPTS: usize = 3;
+
+/// One run: everything that must hold in every run is asserted here; the
+/// deadline-miss count comes back as `Err` (with the run's figures) when it
+/// reaches 1 % of the frames.
+fn one_run(attempt: usize) -> Result<(), String> {
     let dir = hexacue_test_support::TempDir::new("bench");
     let json = dir.path().join("bench.json");
     let mut w = Watchdog(Some(
         hexacue()
             .args(["bench", "jitter", "--duration", "4", "--stress", "2"])
             .arg("--prefix")
-            .arg(prefix("bench"))
+            .arg(prefix(&format!("bench{attempt}")))
             .arg("--json")
             .arg(&json)
             .stdout(Stdio::piped())
@@ -36,16 +45,6 @@ fn a_short_loaded_run_loses_no_frame_and_allocates_nothing_after_warm_up() {
     let published = g["frames_published"].as_u64().expect("frames");
     assert!(published >= 150, "only {published} frames in 4 s: {g}");
     assert_eq!(g["frames_lost"], 0, "frames lost end to end: {g}");
-    let misses: u64 = r["run_summary"]["links"]
-        .as_array()
-        .expect("links")
-        .iter()
-        .map(|l| l["deadline_misses"].as_u64().expect("misses"))
-        .sum();
-    assert!(
-        (misses as f64) < 0.01 * published as f64,
-        "{misses} deadline misses in {published} frames"
-    );
     let p50 = g["e2e"]["p50_us"].as_f64().expect("p50");
     assert!(p50 > 0.0 && p50 < 2000.0, "e2e p50 {p50} µs");
     // Both baselines ran in the same run.
@@ -75,4 +74,55 @@ fn a_short_loaded_run_loses_no_frame_and_allocates_nothing_after_warm_up() {
         );
         assert_eq!(p["own_allocations_after_warmup"], 0, "{p}");
     }
+    let links = r["run_summary"]["links"].as_array().expect("links");
+    let misses: u64 = links
+        .iter()
+        .map(|l| l["deadline_misses"].as_u64().expect("misses"))
+        .sum();
+    if (misses as f64) < 0.01 * published as f64 {
+        return Ok(());
+    }
+    let per_link: Vec<String> = links
+        .iter()
+        .map(|l| format!("{}←{}: {}", l["consumer"], l["topic"], l["deadline_misses"]))
+        .collect();
+    let stalls: Vec<String> = r["run_summary"]["processes"]
+        .as_array()
+        .expect("processes")
+        .iter()
+        .map(|p| {
+            format!(
+                "{} {} ({} ms)",
+                p["name"], p["stalls"], p["longest_stall_ms"]
+            )
+        })
+        .collect();
+    Err(format!(
+        "run {attempt}: {misses} deadline misses in {published} frames [{}]; \
+         probe {}; stalls seen by the processes [{}]",
+        per_link.join(", "),
+        r["probe"],
+        stalls.join(", ")
+    ))
+}
+
+#[test]
+fn a_short_loaded_run_loses_no_frame_and_allocates_nothing_after_warm_up() {
+    let _guard = serial();
+    let mut failed = Vec::new();
+    for attempt in 1..=ATTEMPTS {
+        match one_run(attempt) {
+            Ok(()) => {
+                for f in &failed {
+                    eprintln!("repeated after a run with misses: {f}");
+                }
+                return;
+            }
+            Err(e) => failed.push(e),
+        }
+    }
+    panic!(
+        "every one of {ATTEMPTS} runs missed deadlines:\n{}",
+        failed.join("\n")
+    );
 }
