@@ -197,19 +197,40 @@ pub fn pearson(a: &[f64], b: &[f64]) -> Option<f64> {
 }
 
 /// Lag (samples) at which `Σ a[k]·b[k+lag]` (means removed) peaks, within
-/// ±`max_lag`; positive when `b` comes later than `a`.
+/// ±`max_lag`; positive when `b` comes later than `a`. Ties go to the
+/// smallest lag.
+///
+/// The sums of all lags are accumulated together, `k` outermost and the
+/// lags innermost: each lag's sum takes the same terms in the same order
+/// (`k` ascending) as summing one lag at a time, so the sums are the same
+/// to the bit, but the inner loop is a run of independent sums instead of
+/// one long chain of dependent additions (a 1-hour ride, ±2 s: 201 lags ×
+/// 180,000 frames per channel).
 pub fn delay(a: &[f64], b: &[f64], max_lag: usize) -> i64 {
     let (ma, mb) = (mean(a), mean(b));
-    let n = a.len().min(b.len()) as i64;
-    let max_lag = (max_lag as i64).min(n.saturating_sub(1));
-    let mut best = (f64::NEG_INFINITY, 0);
-    for lag in -max_lag..=max_lag {
-        let mut s = 0.0;
-        for k in 0.max(-lag)..n.min(n - lag) {
-            s += (a[k as usize] - ma) * (b[(k + lag) as usize] - mb);
+    let n = a.len().min(b.len());
+    if n == 0 {
+        return 0;
+    }
+    let lag_max = max_lag.min(n - 1);
+    let ca: Vec<f64> = a[..n].iter().map(|x| x - ma).collect();
+    let cb: Vec<f64> = b[..n].iter().map(|y| y - mb).collect();
+    // sums[j] belongs to lag j − lag_max.
+    let mut sums = vec![0.0; 2 * lag_max + 1];
+    for (k, &x) in ca.iter().enumerate() {
+        // Lags with 0 ≤ k + lag < n.
+        let j_lo = lag_max.saturating_sub(k);
+        let j_hi = (n - 1 - k + lag_max).min(2 * lag_max);
+        let b_lo = k + j_lo - lag_max;
+        let width = j_hi + 1 - j_lo;
+        for (s, &y) in sums[j_lo..=j_hi].iter_mut().zip(&cb[b_lo..b_lo + width]) {
+            *s += x * y;
         }
+    }
+    let mut best = (f64::NEG_INFINITY, 0);
+    for (j, &s) in sums.iter().enumerate() {
         if s > best.0 {
-            best = (s, lag);
+            best = (s, j as i64 - lag_max as i64);
         }
     }
     best.1

@@ -180,3 +180,54 @@ fn tables_read_the_sim_csv_and_write_it_back() {
     let e = Table::parse_csv("a,b\n1\n").expect_err("short row");
     assert!(e.to_string().contains("line 2"), "{e}");
 }
+
+/// The cross-correlation peak as summed one lag at a time (the definition).
+fn delay_one_lag_at_a_time(a: &[f64], b: &[f64], max_lag: usize) -> i64 {
+    let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len().max(1) as f64;
+    let (ma, mb) = (mean(a), mean(b));
+    let n = a.len().min(b.len()) as i64;
+    let max_lag = (max_lag as i64).min(n - 1);
+    let mut best = (f64::NEG_INFINITY, 0);
+    for lag in -max_lag..=max_lag {
+        let mut s = 0.0;
+        for k in 0.max(-lag)..n.min(n - lag) {
+            s += (a[k as usize] - ma) * (b[(k + lag) as usize] - mb);
+        }
+        if s > best.0 {
+            best = (s, lag);
+        }
+    }
+    best.1
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
+
+    /// All lags summed together find the same peak as one lag at a time,
+    /// ties included (small integers give exact ties), for any lengths and
+    /// search widths.
+    #[test]
+    fn delay_is_the_peak_of_the_cross_correlation(
+        a in proptest::collection::vec(-2i8..=2, 0..200),
+        b in proptest::collection::vec(-2i8..=2, 0..200),
+        smooth in proptest::collection::vec(-1e3f64..1e3, 0..400),
+        max_lag in 0usize..300,
+    ) {
+        // Each signal followed by its negative: the means are exactly 0, the
+        // sums exact integers, and equal peaks at several lags common.
+        let mirrored = |v: Vec<i8>| -> Vec<f64> {
+            let v: Vec<f64> = v.into_iter().map(f64::from).collect();
+            v.iter().copied().chain(v.iter().map(|x| -x)).collect()
+        };
+        let (a, b) = (mirrored(a), mirrored(b));
+        proptest::prop_assert_eq!(
+            hexacue_analysis::scores::delay(&a, &b, max_lag),
+            delay_one_lag_at_a_time(&a, &b, max_lag)
+        );
+        let shifted: Vec<f64> = smooth.iter().skip(7).copied().collect();
+        proptest::prop_assert_eq!(
+            hexacue_analysis::scores::delay(&smooth, &shifted, max_lag),
+            delay_one_lag_at_a_time(&smooth, &shifted, max_lag)
+        );
+    }
+}
