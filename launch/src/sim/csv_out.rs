@@ -133,6 +133,72 @@ pub struct CsvWriter<W: Write> {
     servo: bool,
     line: Vec<u8>,
     buf: ryu::Buffer,
+    /// Per column, the last value's text: a cell whose value is the same to
+    /// the bit as the row before is copied, not formatted again (inputs held
+    /// between changes, tuning at rest, states and codes).
+    last: Vec<LastText>,
+}
+
+/// Rows are gathered into blocks of this size and each block written with
+/// one call: one copy of the text instead of two, fewer calls.
+const BLOCK_BYTES: usize = 256 * 1024;
+
+/// Longest text kept inline by [`LastText`], bytes (a ride's numbers take up
+/// to 21; tiny ones in plain decimal take hundreds and are kept too, but
+/// copied the ordinary way).
+const INLINE: usize = 32;
+
+/// A column's last value and its text.
+#[derive(Clone)]
+struct LastText {
+    bits: u64,
+    len: usize,
+    /// The text when it fits (`len ≤ INLINE`), zero padded.
+    inline: [u8; INLINE],
+    /// The text when it does not.
+    long: Vec<u8>,
+}
+
+impl LastText {
+    fn zero() -> Self {
+        let mut inline = [0u8; INLINE];
+        inline[0] = b'0';
+        LastText {
+            bits: 0.0f64.to_bits(),
+            len: 1,
+            inline,
+            long: Vec::new(),
+        }
+    }
+}
+
+/// Append `v`'s text to `line`: `last`'s when `v` is the same to the bit as
+/// the value it holds, else formatted by [`put`] and kept in `last`.
+#[inline]
+fn put_cached(line: &mut Vec<u8>, buf: &mut ryu::Buffer, last: &mut LastText, v: f64) {
+    let bits = v.to_bits();
+    if bits == last.bits {
+        if last.len <= INLINE {
+            // A copy of known size (no call), then cut to the text.
+            let at = line.len();
+            line.extend_from_slice(&last.inline);
+            line.truncate(at + last.len);
+        } else {
+            line.extend_from_slice(&last.long);
+        }
+        return;
+    }
+    let start = line.len();
+    put(line, buf, v);
+    let text = &line[start..];
+    last.bits = bits;
+    last.len = text.len();
+    if text.len() <= INLINE {
+        last.inline[..text.len()].copy_from_slice(text);
+    } else {
+        last.long.clear();
+        last.long.extend_from_slice(text);
+    }
 }
 
 /// Append `v` as `{}` formats it (shortest round-trip, never an exponent),
@@ -245,35 +311,44 @@ impl<W: Write> CsvWriter<W> {
         Ok(CsvWriter {
             out,
             servo,
-            line: Vec::with_capacity(4096),
+            line: Vec::with_capacity(BLOCK_BYTES + 64 * 1024),
             buf: ryu::Buffer::new(),
+            // Every column starts out holding 0.0 and its text.
+            last: vec![LastText::zero(); names.len()],
         })
     }
 
     /// Write one frame (shortest round-trip float formatting: deterministic).
+    /// Rows reach the writer in blocks: [`Self::finish`] writes the last one.
     pub fn row(&mut self, r: &FrameRecord) -> std::io::Result<()> {
         let line = &mut self.line;
         let buf = &mut self.buf;
-        line.clear();
-        for (i, (_, get)) in COLUMNS.iter().enumerate() {
+        let (main, servo) = self.last.split_at_mut(COLUMNS.len());
+        for (i, ((_, get), last)) in COLUMNS.iter().zip(main).enumerate() {
             if i > 0 {
                 line.push(b',');
             }
-            put(line, buf, get(r));
+            put_cached(line, buf, last, get(r));
         }
         if self.servo {
             let s = r.servo.unwrap_or_default();
-            for (_, get) in SERVO_COLUMNS {
+            for ((_, get), last) in SERVO_COLUMNS.iter().zip(servo) {
                 line.push(b',');
-                put(line, buf, get(&s));
+                put_cached(line, buf, last, get(&s));
             }
         }
         line.push(b'\n');
-        self.out.write_all(line)
+        if line.len() >= BLOCK_BYTES {
+            self.out.write_all(line)?;
+            line.clear();
+        }
+        Ok(())
     }
 
     /// Flush and give back the writer.
     pub fn finish(mut self) -> std::io::Result<W> {
+        self.out.write_all(&self.line)?;
+        self.line.clear();
         self.out.flush()?;
         Ok(self.out)
     }
@@ -281,7 +356,44 @@ impl<W: Write> CsvWriter<W> {
 
 #[cfg(test)]
 mod tests {
-    use super::put;
+    use super::{put, put_cached};
+
+    #[test]
+    fn a_repeated_value_is_copied_and_a_changed_one_formatted() {
+        // Repeats, changes, ±0 and NaN (different bits, different text).
+        let values = [
+            0.0,
+            0.0,
+            -0.0,
+            -0.0,
+            0.0,
+            1.5,
+            1.5,
+            1.5,
+            2.0,
+            1.5,
+            1e-300,
+            1e-300,
+            3.0,
+            f64::NAN,
+            f64::NAN,
+            0.1,
+            0.1 + 0.2,
+            0.1 + 0.2,
+            0.0,
+        ];
+        let mut buf = ryu::Buffer::new();
+        let mut last = super::LastText::zero();
+        let mut cached = Vec::new();
+        let mut direct = Vec::new();
+        for v in values {
+            put_cached(&mut cached, &mut buf, &mut last, v);
+            cached.push(b',');
+            put(&mut direct, &mut buf, v);
+            direct.push(b',');
+        }
+        assert_eq!(String::from_utf8(cached), String::from_utf8(direct));
+    }
 
     #[test]
     fn floats_print_like_display() {
