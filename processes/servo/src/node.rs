@@ -3,8 +3,10 @@
 //! The physics runs in wall-clock time: every wake-up advances the drives by
 //! exactly the time elapsed since the previous one (62.5 µs substeps, the
 //! remainder carried), then publishes the feedback; between two commands
-//! one extra wake-up catches the physics up ([`PRE_ADVANCE_NS`]), so the
-//! command's own wake-up has only a few ms of physics left to compute. It wakes on each leg
+//! one extra wake-up catches the physics up ([`PRE_ADVANCE_NS`]) to just
+//! short of when the next command can first exist
+//! ([`LOOKAHEAD_MARGIN_NS`]), so the command's own wake-up has only about a
+//! millisecond of physics left to compute. It wakes on each leg
 //! command and otherwise at least once per frame, so it keeps running when
 //! commands stop — the drives' own command watchdog then quick-stops them.
 //! The platform starts where a previous servo of the graph left it (the
@@ -49,6 +51,18 @@ const MAX_ADVANCE_S: f64 = 0.5;
 /// next command's wake-up would compute first, and that wake-up, the
 /// critical path of the frame, is left with only the few ms since.
 pub const PRE_ADVANCE_NS: u64 = 12_000_000;
+
+/// How far short of the next command's earliest origin the catch-up stops.
+/// The input makes the next command one frame after the last one (origin
+/// times are the input's publish times), give or take its clock's lateness
+/// (p99.9 ≈ 0.15 ms under load here): up to that instant the setpoint in
+/// force is the present one, so the catch-up can run the physics that far
+/// ahead of the wall clock — it is what the next command's wake-up would
+/// compute first — and leave that wake-up, the critical path, ≈ this margin
+/// of physics. Should the command come earlier still (an input that was
+/// late by more than this on the last frame), its setpoint takes effect at
+/// the physics' time instead, that much late, once.
+pub const LOOKAHEAD_MARGIN_NS: u64 = 1_000_000;
 
 /// The servo-emulator process: the drives and their ports.
 #[derive(Debug)]
@@ -130,8 +144,15 @@ impl ServoNode {
         match early {
             Some(Woken::Timeout) => {
                 let t = monotonic_ns();
-                let elapsed_s = (t.saturating_sub(self.last_step) as f64 * 1e-9).min(MAX_ADVANCE_S);
-                self.last_step = t;
+                // Up to the next command's earliest origin, never more than a
+                // frame ahead of the wall clock ([`LOOKAHEAD_MARGIN_NS`]).
+                let next_origin = self.last.origin_time_ns + FRAME_PERIOD_NS;
+                let until = t
+                    .max(next_origin.saturating_sub(LOOKAHEAD_MARGIN_NS))
+                    .min(t + FRAME_PERIOD_NS);
+                let elapsed_s =
+                    (until.saturating_sub(self.last_step) as f64 * 1e-9).min(MAX_ADVANCE_S);
+                self.last_step = until;
                 self.drives.advance(elapsed_s);
                 self.pre_advanced = true;
                 return Ok(());
@@ -152,8 +173,10 @@ impl ServoNode {
             ok
         });
         // Physics up to now with the previous setpoint, then the new one.
+        // The physics may be ahead of the wall clock after a catch-up: then
+        // nothing is left to advance, and its time stays where it is.
         let elapsed_s = (woke.saturating_sub(self.last_step) as f64 * 1e-9).min(MAX_ADVANCE_S);
-        self.last_step = woke;
+        self.last_step = self.last_step.max(woke);
         self.drives.advance(elapsed_s);
         if let Some(c) = &cmd {
             self.drives.follow_enable(c.value.enable);
