@@ -1,5 +1,7 @@
 //! [`ServoDrives`]: the six axes, the coupled load and the actual pose.
 
+use std::cell::Cell;
+
 use hexacue_common::config::servo::ServoConfig;
 use hexacue_common::wire::{ServoFeedback, ENABLE_ON, ENABLE_RESET};
 use hexacue_common::Pose;
@@ -24,8 +26,12 @@ pub struct ServoDrives {
     substep: u64,
     load_div: u64,
     load_count: u64,
-    pose: Pose,
-    fk_failures: u64,
+    /// Forward kinematics of the legs, computed when asked for
+    /// ([`ServoDrives::actual_pose`]): the servo process never needs it.
+    pose: Cell<Pose>,
+    /// The legs moved since `pose` was computed.
+    pose_due: Cell<bool>,
+    fk_failures: Cell<u64>,
     group_stop_enabled: bool,
 }
 
@@ -60,7 +66,8 @@ impl ServoDrives {
         let load_div = (cfg.control.current_loop_hz / cfg.control.load_update_hz).round() as u64;
         Ok(ServoDrives {
             axes,
-            pose: load.pose(),
+            pose: Cell::new(load.pose()),
+            pose_due: Cell::new(false),
             load,
             rig: platform,
             cfg: cfg.clone(),
@@ -70,7 +77,7 @@ impl ServoDrives {
             substep: 0,
             load_div: load_div.max(1),
             load_count: 0,
-            fk_failures: 0,
+            fk_failures: Cell::new(0),
             group_stop_enabled: cfg.faults.group_stop_on_fault,
         })
     }
@@ -100,7 +107,8 @@ impl ServoDrives {
         load.reset_pose();
         load.update(&self.rig, initial_legs_m, &[0.0; 6], 0.0)?;
         self.load = load;
-        self.pose = self.load.pose();
+        self.pose.set(self.load.pose());
+        self.pose_due.set(false);
         self.carry_s = 0.0;
         for cw in [
             controlword::SHUTDOWN,
@@ -142,7 +150,7 @@ impl ServoDrives {
             self.substep_all();
         }
         if n > 0 {
-            self.refresh_pose();
+            self.pose_due.set(true);
         }
         n
     }
@@ -165,7 +173,7 @@ impl ServoDrives {
             let vel = self.actual_velocities_mps();
             let dt = self.load_div as f64 * self.dt_s;
             if self.load.update(&self.rig, &legs, &vel, dt).is_err() {
-                self.fk_failures += 1;
+                self.fk_failures.set(self.fk_failures.get() + 1);
             }
         }
         self.load_count -= 1;
@@ -202,11 +210,16 @@ impl ServoDrives {
         }
     }
 
-    fn refresh_pose(&mut self) {
+    /// Forward kinematics of the actual legs, warm-started from the last
+    /// pose, if the legs moved since.
+    fn refresh_pose(&self) {
+        if !self.pose_due.replace(false) {
+            return;
+        }
         let legs = self.actual_legs_m();
-        match self.rig.forward(&legs, &self.pose) {
-            Ok(p) => self.pose = p,
-            Err(_) => self.fk_failures += 1,
+        match self.rig.forward(&legs, &self.pose.get()) {
+            Ok(p) => self.pose.set(p),
+            Err(_) => self.fk_failures.set(self.fk_failures.get() + 1),
         }
     }
 
@@ -227,7 +240,8 @@ impl ServoDrives {
     /// Actual platform pose: forward kinematics of the actual legs at the
     /// end of the last [`Self::advance`] (warm-started).
     pub fn actual_pose(&self) -> Pose {
-        self.pose
+        self.refresh_pose();
+        self.pose.get()
     }
 
     /// Actual leg lengths, m.
@@ -364,6 +378,7 @@ impl ServoDrives {
 
     /// Forward-kinematics failures so far (the previous pose was kept).
     pub fn fk_failures(&self) -> u64 {
-        self.fk_failures
+        self.refresh_pose();
+        self.fk_failures.get()
     }
 }

@@ -5,8 +5,8 @@
 //! remainder carried), then publishes the feedback; between two commands
 //! one extra wake-up catches the physics up ([`PRE_ADVANCE_NS`]) to just
 //! short of when the next command can first exist
-//! ([`LOOKAHEAD_MARGIN_NS`]), so the command's own wake-up has only about a
-//! millisecond of physics left to compute. It wakes on each leg
+//! ([`LOOKAHEAD_MARGIN_NS`]), so the command's own wake-up has only a few
+//! tenths of a millisecond of physics left to compute. It wakes on each leg
 //! command and otherwise at least once per frame, so it keeps running when
 //! commands stop — the drives' own command watchdog then quick-stops them.
 //! The platform starts where a previous servo of the graph left it (the
@@ -55,14 +55,15 @@ pub const PRE_ADVANCE_NS: u64 = 12_000_000;
 /// How far short of the next command's earliest origin the catch-up stops.
 /// The input makes the next command one frame after the last one (origin
 /// times are the input's publish times), give or take its clock's lateness
-/// (p99.9 ≈ 0.15 ms under load here): up to that instant the setpoint in
+/// (p99.9 0.02–0.15 ms under load here, so this margin is twice the worst
+/// of those): up to that instant the setpoint in
 /// force is the present one, so the catch-up can run the physics that far
 /// ahead of the wall clock — it is what the next command's wake-up would
 /// compute first — and leave that wake-up, the critical path, ≈ this margin
 /// of physics. Should the command come earlier still (an input that was
 /// late by more than this on the last frame), its setpoint takes effect at
 /// the physics' time instead, that much late, once.
-pub const LOOKAHEAD_MARGIN_NS: u64 = 1_000_000;
+pub const LOOKAHEAD_MARGIN_NS: u64 = 300_000;
 
 /// The servo-emulator process: the drives and their ports.
 #[derive(Debug)]

@@ -168,3 +168,29 @@ fn default_load_update_rate_matches_updating_every_substep() {
     assert!(dx < 5e-6, "leg difference {dx}");
     assert!(di < 0.02 * b.max_iq_a, "iq difference {di}");
 }
+
+/// The actual pose is computed when asked for (the servo process never
+/// asks): asking every frame or once in 250 frames gives the same physics
+/// bit for bit and the same pose to within a nanometre / nanoradian (only
+/// the forward kinematics' warm start differs).
+#[test]
+fn the_actual_pose_is_the_same_whenever_it_is_asked_for() {
+    let cfg = ServoConfig::default();
+    let (mut every, rig) = common::drives_at_neutral(&cfg, 5);
+    let mut rarely = every.clone();
+    let poses = stress_poses(20.0);
+    for (k, pose) in poses.iter().enumerate() {
+        let legs = rig.inverse(pose);
+        let a = every.step_frame(Some(&legs), FRAME_PERIOD_S);
+        let b = rarely.step_frame(Some(&legs), FRAME_PERIOD_S);
+        let p_every = every.actual_pose();
+        assert_eq!(a, b, "frame {k}");
+        if k % 250 == 249 {
+            let (p, q) = (rarely.actual_pose().to_array(), p_every.to_array());
+            let e = (0..6).map(|i| (p[i] - q[i]).abs()).fold(0.0, f64::max);
+            assert!(e < 1e-9, "frame {k}: {e:e}");
+        }
+    }
+    assert_eq!(every.fk_failures(), 0);
+    assert_eq!(rarely.fk_failures(), 0);
+}

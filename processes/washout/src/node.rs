@@ -124,6 +124,8 @@ impl WashoutNode {
                     params_generation: self.generation,
                 },
             )?;
+            // The next frame's fuzzy inputs, now that this one has gone out.
+            self.washout.prepare_next();
         }
         let rejected = self.guard.rejected();
         if rejected != self.started.status.status().rejected {

@@ -8,6 +8,7 @@ use hexacue_common::Pose;
 use hexacue_kinematics::StewartPlatform;
 use nalgebra::Vector3;
 
+use crate::euler::EulerTrig;
 use crate::filters::{Lowpass1, Lowpass2, RateHighpass, TranslationalAxis};
 use crate::fuzzy::{input, out, FuzzyEngine, N_INPUTS, N_OUTPUTS};
 use crate::margins::Margins;
@@ -80,8 +81,10 @@ pub struct Washout {
     engine: FuzzyEngine,
     margins: Margins,
     // State.
-    /// Normalised margins of `pose`.
+    /// Normalised margins of `pose` (when `margins_due` is false).
     pose_margins: [f64; 6],
+    /// `pose_margins` not computed yet for `pose` ([`Washout::prepare_next`]).
+    margins_due: bool,
     trans: [TranslationalAxis; 3],
     tilt_lpf: [Lowpass2; 2],
     /// `[roll, pitch]` tilt after the rate limit, rad.
@@ -141,6 +144,7 @@ impl Washout {
             lfsf_omega: cfg.fuzzy.lfsf_omega_rad_s,
             engine,
             pose_margins: margins.normalised_and_rotation(&Pose::NEUTRAL).0,
+            margins_due: false,
             margins,
             trans: Default::default(),
             tilt_lpf: Default::default(),
@@ -179,7 +183,8 @@ impl Washout {
         self.rot = previous.rot;
         self.lfsf_lpf = previous.lfsf_lpf;
         self.pose = previous.pose;
-        self.pose_margins = previous.pose_margins;
+        self.pose_margins = previous.margins_of_pose();
+        self.margins_due = false;
     }
 
     /// Back to neutral with every filter at rest.
@@ -191,8 +196,30 @@ impl Washout {
         self.lfsf_lpf = Default::default();
         self.pose = Pose::NEUTRAL;
         self.pose_margins = self.margins.normalised_and_rotation(&Pose::NEUTRAL).0;
+        self.margins_due = false;
         self.workspace.reset();
         self.commanded = [[0.0; 3]; 2];
+    }
+
+    /// Compute what the next [`Self::step`] needs from this one's pose (its
+    /// workspace margins, the fuzzy tuner's inputs), if not done yet. `step`
+    /// calls it first, so calling it is never needed; a process calls it
+    /// after publishing a frame's pose, which takes the work off the path
+    /// from input to platform. The results are the same either way.
+    pub fn prepare_next(&mut self) {
+        if self.margins_due {
+            self.pose_margins = self.margins.normalised_and_rotation(&self.pose).0;
+            self.margins_due = false;
+        }
+    }
+
+    /// Normalised margins of the present pose.
+    fn margins_of_pose(&self) -> [f64; 6] {
+        if self.margins_due {
+            self.margins.normalised_and_rotation(&self.pose).0
+        } else {
+            self.pose_margins
+        }
     }
 
     /// Frames in which the workspace stage's leg limits acted (and forward
@@ -218,6 +245,7 @@ impl Washout {
         // Gravity is expected on z: the filters see f − (0, 0, g).
         let f = [sf[0], sf[1], sf[2] - GRAVITY_MPS2];
         // Fuzzy inputs: margins of the last commanded pose, LFSF.
+        self.prepare_next();
         let m = self.pose_margins;
         let mut lfsf = [0.0; 3];
         for i in 0..3 {
@@ -277,10 +305,10 @@ impl Washout {
             pitch_rad: angle[1] + self.tilt[1],
             yaw_rad: angle[2],
         };
-        // Margins of the filters' pose for the next frame; its rotation R on
-        // the way.
-        let (next_margins, mut r) = self.margins.normalised_and_rotation(&self.pose);
-        self.pose_margins = next_margins;
+        // The margins of the filters' pose are the next frame's fuzzy input:
+        // computed by `prepare_next`, after this frame's pose has gone out.
+        self.margins_due = true;
+        let mut r = EulerTrig::of(&self.pose).matrix();
         // The last stage: inside the workspace and the leg limits.
         let (command, ws) = self.workspace.step(&self.pose, &r);
         let mut a = Vector3::from(accel);

@@ -274,6 +274,40 @@ proptest! {
         }
     }
 
+    /// `prepare_next` (the washout process calls it after publishing a
+    /// frame) only moves work: the outputs are bit for bit those of a
+    /// washout that never calls it, also across a `continue_from` (a live
+    /// parameter change) between a step and its `prepare_next`.
+    #[test]
+    fn preparing_the_next_frame_early_changes_nothing(
+        segs in segments(),
+        fuzzy in any::<bool>(),
+        handover in 0usize..400,
+    ) {
+        let mode = if fuzzy { WashoutMode::Fuzzy } else { WashoutMode::Fixed };
+        let (mut lazy, mut early) = (full_washout(mode), full_washout(mode));
+        let mut n = 0;
+        for (f, r, k) in segs {
+            for _ in 0..k {
+                let sf = [f[0], f[1], G + f[2]];
+                let (a, b) = (lazy.step(&sf, &r), early.step(&sf, &r));
+                prop_assert_eq!(a, b, "frame {}", n);
+                early.prepare_next();
+                early.prepare_next();
+                if n == handover {
+                    // A live change: `lazy` hands over before this frame's
+                    // margins were computed, `early` after.
+                    for w in [&mut lazy, &mut early] {
+                        let mut next = full_washout(mode);
+                        next.continue_from(w);
+                        *w = next;
+                    }
+                }
+                n += 1;
+            }
+        }
+    }
+
     /// With rates as well, every output stays finite and every tuning
     /// input stays in its documented range (workspace stage on).
     #[test]
