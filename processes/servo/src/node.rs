@@ -55,7 +55,7 @@ pub const PRE_ADVANCE_NS: u64 = 12_000_000;
 /// How far short of the next command's earliest origin the catch-up stops.
 /// The input makes the next command one frame after the last one (origin
 /// times are the input's publish times), give or take its clock's lateness
-/// (p99.9 0.02–0.15 ms under load here, so this margin is twice the worst
+/// (p99.9 0.02–0.15 ms under load here; this margin is twice the worst
 /// of those): up to that instant the setpoint in
 /// force is the present one, so the catch-up can run the physics that far
 /// ahead of the wall clock — it is what the next command's wake-up would
