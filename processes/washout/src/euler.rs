@@ -16,7 +16,7 @@ pub(crate) fn rotate<const AXIS: usize>((s, c): (f64, f64), v: &Vector3<f64>) ->
 }
 
 /// `(sin, cos)` of a pose's roll, pitch and yaw, each evaluated once.
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 pub(crate) struct EulerTrig {
     /// Roll.
     pub roll: (f64, f64),

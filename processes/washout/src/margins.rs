@@ -211,7 +211,12 @@ impl Margins {
     /// evaluate the trigonometry twice).
     pub fn normalised_and_rotation(&self, pose: &Pose) -> ([f64; 6], Matrix3<f64>) {
         let trig = EulerTrig::of(pose);
-        let d = self.raw_distances(pose, &trig, &self.capped);
+        (self.normalised_with(pose, &trig), trig.matrix())
+    }
+
+    /// Normalised margins of `pose`, whose sines and cosines are `trig`.
+    pub(crate) fn normalised_with(&self, pose: &Pose, trig: &EulerTrig) -> [f64; 6] {
+        let d = self.raw_distances(pose, trig, &self.capped);
         let mut m = [1.0f64; 6];
         for k in 0..6 {
             for side in 0..2 {
@@ -229,7 +234,7 @@ impl Margins {
             }
             m[k] = m[k].clamp(0.0, 1.0);
         }
-        (m, trig.matrix())
+        m
     }
 }
 

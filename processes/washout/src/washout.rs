@@ -85,6 +85,8 @@ pub struct Washout {
     pose_margins: [f64; 6],
     /// `pose_margins` not computed yet for `pose` ([`Washout::prepare_next`]).
     margins_due: bool,
+    /// Sines and cosines of `pose`'s angles (from the step that made it).
+    pose_trig: EulerTrig,
     trans: [TranslationalAxis; 3],
     tilt_lpf: [Lowpass2; 2],
     /// `[roll, pitch]` tilt after the rate limit, rad.
@@ -145,6 +147,7 @@ impl Washout {
             engine,
             pose_margins: margins.normalised_and_rotation(&Pose::NEUTRAL).0,
             margins_due: false,
+            pose_trig: EulerTrig::of(&Pose::NEUTRAL),
             margins,
             trans: Default::default(),
             tilt_lpf: Default::default(),
@@ -185,6 +188,7 @@ impl Washout {
         self.pose = previous.pose;
         self.pose_margins = previous.margins_of_pose();
         self.margins_due = false;
+        self.pose_trig = previous.pose_trig;
     }
 
     /// Back to neutral with every filter at rest.
@@ -197,6 +201,7 @@ impl Washout {
         self.pose = Pose::NEUTRAL;
         self.pose_margins = self.margins.normalised_and_rotation(&Pose::NEUTRAL).0;
         self.margins_due = false;
+        self.pose_trig = EulerTrig::of(&Pose::NEUTRAL);
         self.workspace.reset();
         self.commanded = [[0.0; 3]; 2];
     }
@@ -208,7 +213,7 @@ impl Washout {
     /// from input to platform. The results are the same either way.
     pub fn prepare_next(&mut self) {
         if self.margins_due {
-            self.pose_margins = self.margins.normalised_and_rotation(&self.pose).0;
+            self.pose_margins = self.margins.normalised_with(&self.pose, &self.pose_trig);
             self.margins_due = false;
         }
     }
@@ -216,7 +221,7 @@ impl Washout {
     /// Normalised margins of the present pose.
     fn margins_of_pose(&self) -> [f64; 6] {
         if self.margins_due {
-            self.margins.normalised_and_rotation(&self.pose).0
+            self.margins.normalised_with(&self.pose, &self.pose_trig)
         } else {
             self.pose_margins
         }
@@ -308,7 +313,8 @@ impl Washout {
         // The margins of the filters' pose are the next frame's fuzzy input:
         // computed by `prepare_next`, after this frame's pose has gone out.
         self.margins_due = true;
-        let mut r = EulerTrig::of(&self.pose).matrix();
+        self.pose_trig = EulerTrig::of(&self.pose);
+        let mut r = self.pose_trig.matrix();
         // The last stage: inside the workspace and the leg limits.
         let (command, ws) = self.workspace.step(&self.pose, &r);
         let mut a = Vector3::from(accel);
