@@ -213,7 +213,7 @@ impl Washout {
     /// from input to platform. The results are the same either way.
     pub fn prepare_next(&mut self) {
         if self.margins_due {
-            self.pose_margins = self.margins.normalised_with(&self.pose, &self.pose_trig);
+            self.pose_margins = self.margins_of_pose();
             self.margins_due = false;
         }
     }
