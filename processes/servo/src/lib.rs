@@ -72,6 +72,7 @@ pub mod drives;
 pub mod drivetrain;
 mod error;
 pub mod fault;
+pub mod grid;
 pub mod load;
 pub mod motor;
 pub mod node;

@@ -30,6 +30,7 @@ use hexacue_runtime::stage::FrameStats;
 use hexacue_runtime::time::monotonic_ns;
 use hexacue_runtime::RuntimeError;
 
+use crate::grid::FrameGrid;
 use crate::{controlword, ServoDrives};
 
 /// Options of `hexacue node servo`.
@@ -53,17 +54,18 @@ const MAX_ADVANCE_S: f64 = 0.5;
 pub const PRE_ADVANCE_NS: u64 = 12_000_000;
 
 /// How far short of the next command's earliest origin the catch-up stops.
-/// The input makes the next command one frame after the last one (origin
-/// times are the input's publish times), give or take its clock's lateness
-/// (p99.9 0.02–0.15 ms under load here; this margin is twice the worst
-/// of those): up to that instant the setpoint in
-/// force is the present one, so the catch-up can run the physics that far
-/// ahead of the wall clock — it is what the next command's wake-up would
-/// compute first — and leave that wake-up, the critical path, ≈ this margin
-/// of physics. Should the command come earlier still (an input that was
-/// late by more than this on the last frame), its setpoint takes effect at
-/// the physics' time instead, that much late, once.
-pub const LOOKAHEAD_MARGIN_NS: u64 = 300_000;
+/// The input publishes on an absolute 20 ms grid, late by its clock's
+/// lateness (≥ 0), so no command's origin comes before its grid instant;
+/// [`FrameGrid`] estimates the grid from the origins, within the smallest
+/// lateness of the last 16 frames (a few µs here). Up to the next instant
+/// the setpoint in force is the present one, so the catch-up can run the
+/// physics that far ahead of the wall clock — it is what the next command's
+/// wake-up would compute first — and leave that wake-up, the critical path,
+/// this margin plus the input's lateness and the chain's latency of physics
+/// (≈ 0.1 ms: 2 substeps). The margin covers the estimate's error; should a
+/// command come earlier still, its setpoint takes effect at the physics'
+/// time instead, that much late, once.
+pub const LOOKAHEAD_MARGIN_NS: u64 = 50_000;
 
 /// The servo-emulator process: the drives and their ports.
 #[derive(Debug)]
@@ -78,6 +80,7 @@ pub struct ServoNode {
     last: FrameHeader,
     last_step: u64,
     pre_advanced: bool,
+    grid: FrameGrid,
 }
 
 impl ServoNode {
@@ -123,6 +126,7 @@ impl ServoNode {
             last: FrameHeader::default(),
             last_step: monotonic_ns(),
             pre_advanced: false,
+            grid: FrameGrid::new(),
         })
     }
 
@@ -147,7 +151,10 @@ impl ServoNode {
                 let t = monotonic_ns();
                 // Up to the next command's earliest origin, never more than a
                 // frame ahead of the wall clock ([`LOOKAHEAD_MARGIN_NS`]).
-                let next_origin = self.last.origin_time_ns + FRAME_PERIOD_NS;
+                let next_origin = self
+                    .grid
+                    .next_ns()
+                    .unwrap_or(self.last.origin_time_ns + FRAME_PERIOD_NS);
                 let until = t
                     .max(next_origin.saturating_sub(LOOKAHEAD_MARGIN_NS))
                     .min(t + FRAME_PERIOD_NS);
@@ -187,6 +194,7 @@ impl ServoNode {
             if c.fresh {
                 self.link.arrived(woke);
                 self.last = c.header;
+                self.grid.observe(c.header.origin_time_ns);
                 self.pre_advanced = false;
             }
         }
