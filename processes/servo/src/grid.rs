@@ -172,6 +172,15 @@ mod tests {
         }
     }
 
+    /// A grid estimate after `n` frames exactly on the instants from START.
+    fn on_time(n: u64) -> FrameGrid {
+        let mut g = FrameGrid::new();
+        for k in 0..n {
+            g.observe(START + k * P);
+        }
+        g
+    }
+
     #[test]
     fn steady_lateness_is_learned_within_a_window() {
         let mut g = FrameGrid::new();
@@ -192,10 +201,7 @@ mod tests {
 
     #[test]
     fn one_late_frame_does_not_move_the_estimate() {
-        let mut g = FrameGrid::new();
-        for k in 0..5 {
-            g.observe(START + k * P);
-        }
+        let mut g = on_time(5);
         // A 15 ms stall on frame 5, then on time again.
         g.observe(START + 5 * P + 15_000_000);
         assert_eq!(g.next_ns(), Some(START + 6 * P));
@@ -205,10 +211,7 @@ mod tests {
 
     #[test]
     fn a_stall_of_almost_a_period_costs_one_frame() {
-        let mut g = FrameGrid::new();
-        for k in 0..5 {
-            g.observe(START + k * P);
-        }
+        let mut g = on_time(5);
         // 19 ms late: taken for the next instant, once.
         g.observe(START + 5 * P + 19_000_000);
         assert_eq!(g.next_ns(), Some(START + 6 * P + 19_000_000));
@@ -226,10 +229,7 @@ mod tests {
 
     #[test]
     fn a_grid_that_moves_is_followed() {
-        let mut g = FrameGrid::new();
-        for k in 0..20 {
-            g.observe(START + k * P);
-        }
+        let mut g = on_time(20);
         // Later by 7 ms (a restarted input): followed within two windows.
         let shift = 7_000_000;
         let base = START + 20 * P + shift;
