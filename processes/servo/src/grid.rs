@@ -25,7 +25,7 @@ pub const WINDOW: u32 = 16;
 pub const SLACK_NS: u64 = 2_000_000;
 
 /// Estimate of the input's frame grid from the origin times of its frames.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 pub struct FrameGrid {
     /// Estimated grid instant of the last origin seen, ns (0: none yet).
     last_ns: u64,
@@ -35,6 +35,12 @@ pub struct FrameGrid {
     min_excess_ns: u64,
     /// Origins seen in this window.
     seen: u32,
+}
+
+impl Default for FrameGrid {
+    fn default() -> Self {
+        FrameGrid::new()
+    }
 }
 
 impl FrameGrid {
@@ -260,7 +266,7 @@ mod tests {
 
     #[test]
     fn no_origin_no_estimate() {
-        let mut g = FrameGrid::new();
+        let mut g = FrameGrid::default();
         assert_eq!(g.next_ns(), None);
         g.observe(0);
         assert_eq!(g.next_ns(), None);
