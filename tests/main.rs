@@ -8,6 +8,7 @@ mod bench;
 mod chain;
 mod cli;
 mod cue;
+mod export;
 mod faults;
 mod graph;
 mod inputs;

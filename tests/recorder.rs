@@ -4,6 +4,9 @@
 //! changes the washout from the next frame, refuses bad values with the
 //! config file's wording, and the change is in the recording. Each test
 //! has its own prefix and a watchdog; they take the graph tests' lock.
+//! They synchronize on the recording itself (what its files hold, read
+//! while the recorder runs), never on a sleep, and fail on time only past
+//! a hang guard.
 
 use std::process::Stdio;
 use std::time::{Duration, Instant};
@@ -57,7 +60,7 @@ fn publish(p: &mut FramePublisher<DriverInput>, first: u64, n: u64) {
 /// Wait until the recorder has created its file and subscribed (its
 /// status says ready).
 fn wait_ready(g: &Graph, w: &mut Watchdog) {
-    let end = Instant::now() + Duration::from_secs(20);
+    let end = Instant::now() + HANG;
     loop {
         if let Ok(Some(s)) = hexacue::ctl::read_status(g, "recorder", Duration::from_millis(100)) {
             if s.state != hexacue_common::wire::ProcessState::Starting.code() {
@@ -69,7 +72,36 @@ fn wait_ready(g: &Graph, w: &mut Watchdog) {
             "recorder exited: {}",
             w.stderr()
         );
-        assert!(Instant::now() < end, "recorder not ready within 20 s");
+        assert!(Instant::now() < end, "recorder not ready within {HANG:?}");
+    }
+}
+
+/// How long to wait for something before calling it a hang (not a timing
+/// requirement: only a test that would otherwise never end fails on it).
+const HANG: Duration = Duration::from_secs(120);
+
+/// Wait until the recorder's file `path` has `n` messages of `topic` in
+/// closed chunks (what its reader, and a reader after a kill, gets), while
+/// the recorder runs.
+fn wait_in_file(path: &std::path::Path, topic: &str, n: usize, w: &mut Watchdog) {
+    let end = Instant::now() + HANG;
+    loop {
+        let have =
+            hexacue_recorder::read::Recording::open(path).map_or(0, |r| r.messages(topic).len());
+        if have >= n {
+            return;
+        }
+        assert!(
+            w.child().try_wait().expect("try_wait").is_none(),
+            "recorder exited: {}",
+            w.stderr()
+        );
+        assert!(
+            Instant::now() < end,
+            "{topic}: {have} of {n} messages in {} after {HANG:?}",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(20));
     }
 }
 
@@ -85,25 +117,25 @@ fn a_killed_recorder_leaves_a_readable_file_and_a_restart_goes_on_in_a_new_one()
     let g = Graph::join(&p, "feeder").expect("node");
     let mut input = FramePublisher::<DriverInput>::create(&g, 25_000_000).expect("publisher");
 
-    // First recorder: 100 frames (2 s), then kill -9 half a second later.
+    // First recorder: 100 frames (2 s); once its file has all of them in
+    // closed chunks (it closes one every 200 ms), kill -9.
     let mut first = recorder(&p, run.path());
     wait_ready(&g, &mut first);
     publish(&mut input, 0, 100);
-    std::thread::sleep(Duration::from_millis(500));
+    let path0 = run.path().join("recording-000.mcap");
+    wait_in_file(&path0, "driver_input", 100, &mut first);
     first.child().kill().expect("kill -9");
-    first.wait(Duration::from_secs(5));
+    first.wait(HANG);
 
-    // It left one file without a summary; every frame is in it (the last
-    // chunk was written out ≥ 300 ms before the kill).
+    // It left one file without a summary, with every frame in it.
     let files = mcap_spec::read_dir(run.path());
     assert_eq!(files.len(), 1, "{files:?}");
-    let (path0, killed) = &files[0];
+    let (path, killed) = &files[0];
+    assert_eq!(path, &path0);
     assert!(!killed.footer, "a killed recorder writes no footer");
-    assert!(
-        killed.chunks >= 5,
-        "{} chunks in 2.5 s at 200 ms",
-        killed.chunks
-    );
+    // The frames took at least 2 s to publish and a chunk is closed every
+    // 200 ms of the recorder's clock: more than one chunk.
+    assert!(killed.chunks >= 2, "{} chunks", killed.chunks);
     let seqs: Vec<u32> = killed.messages["driver_input"]
         .iter()
         .map(|m| m.0)
@@ -113,31 +145,31 @@ fn a_killed_recorder_leaves_a_readable_file_and_a_restart_goes_on_in_a_new_one()
         (0..100).collect::<Vec<u32>>(),
         "every frame up to the kill"
     );
-    // The mcap-based reader agrees, and says the file was cut.
-    let rec = hexacue_recorder::read::Recording::open(path0).expect("read the killed file");
+    // The mcap-based reader agrees, and says the file was cut (not that it
+    // is still being written: its writer is gone).
+    let rec = hexacue_recorder::read::Recording::open(&path0).expect("read the killed file");
     assert_eq!(rec.messages("driver_input").len(), 100);
     assert_eq!(rec.truncated.len(), 1, "{:?}", rec.truncated);
+    assert!(rec.in_progress.is_empty(), "{:?}", rec.in_progress);
 
     // A restarted recorder goes on in a new file of the same run; stopped
-    // cleanly (SIGTERM) it exits 0 with a summary.
+    // cleanly (SIGTERM) once its file has the 50 frames, it exits 0 with a
+    // summary.
     let mut second = recorder(&p, run.path());
     wait_ready(&g, &mut second);
     publish(&mut input, 100, 50);
-    std::thread::sleep(Duration::from_millis(300));
+    let path1 = run.path().join("recording-001.mcap");
+    wait_in_file(&path1, "driver_input", 50, &mut second);
     nix::sys::signal::kill(
         nix::unistd::Pid::from_raw(second.child().id() as i32),
         nix::sys::signal::Signal::SIGTERM,
     )
     .expect("SIGTERM");
-    let st = second.wait(Duration::from_secs(10));
+    let st = second.wait(HANG);
     assert!(st.success(), "recorder exit {st}: {}", second.stderr());
     let files = mcap_spec::read_dir(run.path());
     assert_eq!(files.len(), 2);
-    assert!(
-        files[1].0.ends_with("recording-001.mcap"),
-        "{:?}",
-        files[1].0
-    );
+    assert_eq!(files[1].0, path1);
     let clean = &files[1].1;
     assert!(clean.footer && clean.trailing == 0);
     let seqs: Vec<u32> = clean.messages["driver_input"].iter().map(|m| m.0).collect();
@@ -146,6 +178,8 @@ fn a_killed_recorder_leaves_a_readable_file_and_a_restart_goes_on_in_a_new_one()
     let all = hexacue_recorder::read::Recording::open(run.path()).expect("the run");
     assert_eq!(all.messages("driver_input").len(), 150);
     assert_eq!(all.gaps()["driver_input"], 0);
+    assert_eq!(all.truncated.len(), 1, "{:?}", all.truncated);
+    assert!(all.in_progress.is_empty(), "{:?}", all.in_progress);
     let stats = &all.metadata["hexacue.recorder"]["driver_input"];
     assert_eq!(stats, "{\"messages\":50,\"gaps\":0}");
 }
@@ -158,15 +192,7 @@ fn ctl_set_changes_the_washout_from_the_next_frame_refuses_bad_values_and_is_rec
     let dir = run.path().join("run");
     let mut launcher = Watchdog(Some(
         hexacue()
-            .args([
-                "run",
-                "--prefix",
-                &p,
-                "--duration",
-                "7",
-                "--quiet",
-                "--record",
-            ])
+            .args(["run", "--prefix", &p, "--quiet", "--record"])
             .arg(&dir)
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
@@ -219,7 +245,33 @@ fn ctl_set_changes_the_washout_from_the_next_frame_refuses_bad_values_and_is_rec
         .expect("frame number in the answer");
     let get = ctl(&["get", "washout.tilt.rate_limit_deg_s"]);
     assert!(String::from_utf8_lossy(&get.stdout).contains("= 2.5"));
-    let st = launcher.wait(Duration::from_secs(60));
+    // Half a second of frames after the change in the recording's closed
+    // chunks (read while the run goes on), then Ctrl-C: park, stop, exit 0.
+    let end = Instant::now() + HANG;
+    loop {
+        let last = hexacue_recorder::read::Recording::open(&dir)
+            .ok()
+            .and_then(|r| r.messages("washout_tuning").last().map(|m| m.header().seq));
+        if last.is_some_and(|s| s > after + 25) {
+            break;
+        }
+        assert!(
+            launcher.child().try_wait().expect("try_wait").is_none(),
+            "launcher exited early: {}",
+            launcher.stderr()
+        );
+        assert!(
+            Instant::now() < end,
+            "no frame after {after} recorded: {last:?}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(launcher.child().id() as i32),
+        nix::sys::signal::Signal::SIGINT,
+    )
+    .expect("SIGINT");
+    let st = launcher.wait(HANG);
     assert!(st.success(), "{}", launcher.stderr());
 
     // The recording: every washout_tuning frame up to `after` fuzzy at

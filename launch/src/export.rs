@@ -1,17 +1,24 @@
 //! `hexacue export RUN --csv DIR`: a recording as CSV.
 //!
-//! - `DIR/frames.csv`: one row per input frame (per sequence number of
-//!   `driver_input`), with exactly the columns of `hexacue sim --out`
-//!   (docs/sim.md), servo columns included, so the same tools (and
-//!   `hexacue report`) read both. Each topic contributes its first sample
-//!   of that frame (fresh: origin time set); a frame a topic never carried
-//!   reads `NaN` there. Derived as in the simulator: `leg1_m` … `leg6_m`
-//!   are the inverse kinematics of the recorded pose command, `act_*` the
-//!   forward kinematics of the actual legs, `state1` … `state6` the CiA 402
-//!   state of the statusword. `t_s` is the frame number × 20 ms.
+//! - `DIR/frames.csv`: one row per input frame, with exactly the columns of
+//!   `hexacue sim --out` (docs/sim.md), servo columns included, so the same
+//!   tools (and `hexacue report`) read both. The frames are those of the
+//!   first topic of the chain the recording has ([`frame_topic`]):
+//!   `driver_input` for the default graph, `vehicle_motion` for a graph
+//!   whose input publishes motion (`launch/outsim.toml`, no dynamics), and
+//!   so on down the chain. Each topic contributes its first sample of that
+//!   frame (fresh: origin time set); a frame a topic never carried reads
+//!   `NaN` there. Derived as in the simulator: `leg1_m` … `leg6_m` are the
+//!   inverse kinematics of the recorded pose command, `act_*` the forward
+//!   kinematics of the actual legs, `state1` … `state6` the CiA 402 state
+//!   of the statusword. `t_s` is the frame number × 20 ms.
 //! - `DIR/status.csv`: every status sample of every process
 //!   (`t_s` since the first frame, `process`, then the status fields).
 //! - `DIR/events.csv`: graph events and live-parameter changes.
+//!
+//! Every file of the run is read (a restarted recorder's files one after
+//! the other); a file a killed recorder left, or one still being written,
+//! is read up to its last complete chunk and named on stderr.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -55,6 +62,27 @@ pub fn recorded_config(rec: &Recording) -> Result<Config> {
     }
 }
 
+/// The topics of the chain, in order: the frames of a recording are those
+/// of the first one it has.
+pub const FRAME_TOPICS: [&str; 5] = [
+    "driver_input",
+    "vehicle_motion",
+    "platform_command",
+    "leg_command",
+    "servo_feedback",
+];
+
+/// The topic whose frames are the rows of the export: the first topic of
+/// the chain ([`FRAME_TOPICS`]) with a fresh message in the recording
+/// (`None`: the recording has no frame).
+pub fn frame_topic(rec: &Recording) -> Option<&'static str> {
+    FRAME_TOPICS.into_iter().find(|t| {
+        rec.messages(t)
+            .iter()
+            .any(|m| m.header().origin_time_ns != 0)
+    })
+}
+
 fn first_per_seq<T: DeserializeOwned>(rec: &Recording, topic: &str) -> BTreeMap<u64, T> {
     let mut m = BTreeMap::new();
     for (h, v) in rec.decode::<T>(topic) {
@@ -79,10 +107,18 @@ pub fn frames(rec: &Recording, cfg: &Config) -> Result<Table> {
         .map(|c| c.0)
         .chain(SERVO_COLUMNS.iter().map(|c| c.0))
         .collect();
-    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(driver.len()); names.len()];
+    let keys: Vec<u64> = match frame_topic(rec) {
+        Some("driver_input") => driver.keys().copied().collect(),
+        Some("vehicle_motion") => motion.keys().copied().collect(),
+        Some("platform_command") => pose.keys().copied().collect(),
+        Some("leg_command") => legs.keys().copied().collect(),
+        Some(_) => servo.keys().copied().collect(),
+        None => Vec::new(),
+    };
+    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(keys.len()); names.len()];
     let nan = f64::NAN;
     let mut guess = Pose::NEUTRAL;
-    for &seq in driver.keys() {
+    for &seq in &keys {
         let mut row: BTreeMap<String, f64> = BTreeMap::new();
         row.insert("t_s".into(), seq as f64 * FRAME_PERIOD_S);
         if let Some(d) = driver.get(&seq) {
@@ -174,9 +210,10 @@ pub fn frames(rec: &Recording, cfg: &Config) -> Result<Table> {
     })
 }
 
-/// Origin of the run's clock: the first input frame's origin time, ns.
+/// Origin of the run's clock: the first input frame's origin time (of the
+/// [`frame_topic`]), ns.
 pub fn first_origin_ns(rec: &Recording) -> u64 {
-    rec.messages("driver_input")
+    rec.messages(frame_topic(rec).unwrap_or("driver_input"))
         .iter()
         .map(|m| m.header().origin_time_ns)
         .find(|&t| t != 0)
@@ -233,6 +270,22 @@ pub fn events_csv(rec: &Recording) -> String {
     s
 }
 
+/// Frames of `topic` that are not in the recording between its first and
+/// its last: sequence gaps (a recorder restart, the cut end of a killed
+/// recorder's file, a frame the input skipped in a host stall).
+fn missing_frames(rec: &Recording, topic: &str) -> u64 {
+    let mut seqs: Vec<u64> = rec
+        .messages(topic)
+        .iter()
+        .map(|m| m.header())
+        .filter(|h| h.origin_time_ns != 0)
+        .map(|h| h.seq)
+        .collect();
+    seqs.sort_unstable();
+    seqs.dedup();
+    seqs.windows(2).map(|w| w[1] - w[0] - 1).sum()
+}
+
 /// Run `hexacue export`.
 pub fn export_command(args: &ExportArgs) -> Result<i32> {
     let rec = Recording::open(&args.run)?;
@@ -253,8 +306,32 @@ pub fn export_command(args: &ExportArgs) -> Result<i32> {
             f.display()
         );
     }
+    for (f, who) in &rec.in_progress {
+        eprintln!(
+            "hexacue: {}: {who}: read up to its last complete chunk; export again when the run has ended",
+            f.display()
+        );
+    }
+    let per_frame = match frame_topic(&rec) {
+        Some(t) => {
+            let missing = missing_frames(&rec, t);
+            if missing > 0 {
+                eprintln!(
+                    "hexacue: {missing} frame(s) of `{t}` between the first and the last are not in the recording (a recorder restart, a killed recorder's last chunk, or frames the input skipped)"
+                );
+            }
+            format!(" (one row per `{t}` frame)")
+        }
+        None => {
+            eprintln!(
+                "hexacue: the recording has no frame topic ({})",
+                FRAME_TOPICS.join(", ")
+            );
+            String::new()
+        }
+    };
     println!(
-        "exported {} frames from {} file(s) to {}",
+        "exported {} frames from {} file(s) to {}{per_frame}",
         table.len(),
         rec.files.len(),
         Path::new(&args.csv).display()
