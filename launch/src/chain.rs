@@ -187,6 +187,7 @@ impl Chain {
             .step(&motion.specific_force_mps2, &motion.angular_velocity_rad_s);
         let legs_m = self.platform.inverse(&washout.pose);
         let command = self.supervisor.check(&SupervisorInput {
+            frames: 1,
             command: Some(&washout.pose),
             missed: 0,
             feedback: Some(&self.feedback),

@@ -599,6 +599,20 @@ pub struct ProcessStatus {
     pub rejected: u64,
     /// Supervisor state transitions since start.
     pub transitions: u64,
+    /// Kinematics: times the supervisor entered hold.
+    pub holds: u64,
+    /// Kinematics: frames spent in hold, all holds together.
+    pub hold_frames: u64,
+    /// Kinematics: the longest hold, frames.
+    pub longest_hold_frames: u64,
+    /// Kinematics: why the last hold began (1 frames missed, 2 poses
+    /// rejected, 3 both; 0 no hold yet).
+    pub hold_reason: u32,
+    /// Padding (keeps the u64 fields aligned; always 0).
+    pub reserved: u32,
+    /// Kinematics: bad frames bridged without a hold (late or rejected,
+    /// within `graph.hold_after_misses`).
+    pub bridged_frames: u64,
     /// Latency of the last frame: this stage's publish time minus the
     /// frame's origin time, ns.
     pub last_latency_ns: u64,

@@ -1,5 +1,7 @@
 //! The end-of-run summary (printed, and as JSON with `--summary-json`).
 
+use hexacue_common::constants::FRAME_PERIOD_S;
+use hexacue_kinematics::supervisor::HoldReason;
 use serde::Serialize;
 
 use hexacue_common::wire::{
@@ -114,6 +116,23 @@ pub struct SupervisorSummary {
     pub interventions: u64,
     /// Rejected pose commands.
     pub rejected: u64,
+    /// Holds: how many, how long, why.
+    pub holds: HoldSummary,
+}
+
+/// The supervisor's holds over the run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HoldSummary {
+    /// Times the supervisor entered hold.
+    pub count: u64,
+    /// Time in hold, all holds together, ms (frames × 20 ms).
+    pub total_ms: f64,
+    /// The longest hold, ms.
+    pub longest_ms: f64,
+    /// Why the last hold began.
+    pub last_reason: &'static str,
+    /// Bad frames bridged without a hold (`graph.hold_after_misses`).
+    pub bridged_frames: u64,
 }
 
 /// The input source's flags and counters at the end of the run (from the
@@ -328,6 +347,13 @@ impl Summary {
             transitions,
             interventions: k.interventions,
             rejected: k.rejected,
+            holds: HoldSummary {
+                count: k.holds,
+                total_ms: k.hold_frames as f64 * FRAME_PERIOD_S * 1e3,
+                longest_ms: k.longest_hold_frames as f64 * FRAME_PERIOD_S * 1e3,
+                last_reason: HoldReason::from_code(k.hold_reason).describe(),
+                bridged_frames: k.bridged_frames,
+            },
         }
     }
 
@@ -398,6 +424,11 @@ impl Summary {
             o.push_str(&format!(" {:.2}s {}→{};", t.t_s, t.from, t.to));
         }
         o.push('\n');
+        let h = &s.holds;
+        o.push_str(&format!(
+            "holds: {} ({:.0} ms in all, longest {:.0} ms; last: {}), {} late frames bridged\n",
+            h.count, h.total_ms, h.longest_ms, h.last_reason, h.bridged_frames
+        ));
         if let Some(i) = &self.input_source {
             o.push_str(&i.render());
         }

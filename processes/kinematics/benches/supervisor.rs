@@ -34,6 +34,7 @@ fn bench(c: &mut Criterion) {
     while sup.state() != SupervisorState::Running && k < 10_000 {
         let p = pose(k);
         let out = sup.check(&SupervisorInput {
+            frames: 1,
             command: Some(&p),
             missed: 0,
             feedback: Some(&fb),
@@ -47,6 +48,7 @@ fn bench(c: &mut Criterion) {
             k += 1;
             let p = pose(k);
             black_box(sup.check(&SupervisorInput {
+                frames: 1,
                 command: Some(&p),
                 missed: 0,
                 feedback: Some(&fb),

@@ -6,7 +6,9 @@
 //! deadline ticks), or every frame while upstream has never been up (the
 //! supervisor stays parked but keeps the servo fed and the control service
 //! answered). Each wake-up that is not a spurious one publishes exactly one
-//! leg command; on a tick without a new command it repeats the last
+//! leg command, but for a missed frame the supervisor bridges
+//! (`graph.hold_after_misses`: the drives extrapolate, and the late frame
+//! is the next step); on a tick without a new command it repeats the last
 //! sequence number, so downstream counts only fresh frames. Servo feedback
 //! is polled on every wake-up; its own deadline decides "feedback lost".
 
@@ -122,6 +124,7 @@ impl KinematicsNode {
         }
         let command = cmd.map(|f| Pose::from(f.value));
         let out = self.sup.check(&SupervisorInput {
+            frames: 1,
             command: command.as_ref(),
             missed: u32::try_from(missed).unwrap_or(u32::MAX),
             feedback: fb.as_ref().map(|f| &f.value),
@@ -130,6 +133,11 @@ impl KinematicsNode {
         });
         if let Some(f) = &cmd {
             self.last = f.header;
+        }
+        if !out.publish {
+            // A bridged frame: nothing to send (the drives extrapolate).
+            self.update_status(missed > 0);
+            return self.started.status.frame_done();
         }
         let legs = LegCommand {
             leg_length_m: out.legs_m,
@@ -155,7 +163,14 @@ impl KinematicsNode {
                 published,
             );
             self.started.status.set_state(ProcessState::Running);
-        } else if missed > 0 {
+        }
+        self.update_status(cmd.is_none() && missed > 0);
+        self.started.status.frame_done()
+    }
+
+    /// The status counters after a frame (`starved`: the frame was missed).
+    fn update_status(&mut self, starved: bool) {
+        if starved {
             self.started.status.set_state(ProcessState::Starved);
         }
         let s = self.started.status.status_mut();
@@ -173,10 +188,15 @@ impl KinematicsNode {
         s.interventions = self.sup.interventions();
         s.rejected = self.sup.rejected();
         s.transitions = self.sup.transitions();
+        let h = self.sup.holds();
+        s.holds = h.holds;
+        s.hold_frames = h.frames;
+        s.longest_hold_frames = h.longest_frames;
+        s.hold_reason = h.last_reason.code();
+        s.bridged_frames = h.bridged;
         self.started
             .status
             .set_wait_stats(self.cmd_sub.wait_stats());
-        self.started.status.frame_done()
     }
 
     /// Samples this process has loaned and sent so far (its data topic and

@@ -31,8 +31,16 @@
 //!   latched until a reset.
 //! - NaN/Inf poses and poses whose legs leave the range are rejected (and
 //!   counted); a rejected frame counts as a missed one.
-//! - Hold keeps the last accepted target; after `misses_before_park`
-//!   consecutive bad frames the platform parks at the park ramp's limits.
+//! - A bad frame (missed or rejected) in running or engaging is bridged
+//!   without a state change and without a leg command
+//!   ([`SupervisorOutput::publish`] false): the drives extrapolate the
+//!   motion for a frame, and the late frame, when it comes, is the next
+//!   step of the filter — never two steps for one frame. After
+//!   `graph.hold_after_misses` consecutive bad frames the supervisor holds
+//!   (hysteresis: one valid command brings it back); hold keeps the last
+//!   accepted target; after `misses_before_park` consecutive bad frames the
+//!   platform parks at the park ramp's limits. Holds are counted with
+//!   their durations and their reason ([`HoldStats`]).
 //! - Engaging starts from the actual legs (servo feedback) and ramps with
 //!   the engage limits; it becomes running once the output has settled on
 //!   the live command. Re-engaging after hold or parking continues from the
@@ -93,6 +101,11 @@ pub struct SupervisorInput<'a> {
     pub command: Option<&'a Pose>,
     /// Upstream deadline misses counted since the previous check.
     pub missed: u32,
+    /// Frame periods the command covers (0 and 1: one): the filter steps
+    /// once per period, so the leg command follows the motion in time
+    /// when frames were skipped upstream or bridged here (the frames'
+    /// sequence numbers tell; see the kinematics node).
+    pub frames: u32,
     /// The newest servo feedback, if any arrived since the previous check.
     pub feedback: Option<&'a ServoFeedback>,
     /// The feedback link has missed `feedback_misses_before_fault`
@@ -113,6 +126,68 @@ pub struct SupervisorOutput {
     pub reset: bool,
     /// State after this frame.
     pub state: SupervisorState,
+    /// False when this frame is bridged (a bad frame within
+    /// `graph.hold_after_misses`): nothing is sent, the filter did not
+    /// step, and the drives carry on with the last command.
+    pub publish: bool,
+}
+
+/// Why the supervisor held.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[repr(u32)]
+pub enum HoldReason {
+    /// No hold yet.
+    #[default]
+    None = 0,
+    /// Upstream frames missed their deadline.
+    Missed = 1,
+    /// Pose commands were rejected (non-finite or out of the leg range).
+    Rejected = 2,
+    /// Both, in the same run of bad frames.
+    MissedAndRejected = 3,
+}
+
+impl HoldReason {
+    /// Wire code (`ProcessStatus::hold_reason`).
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+
+    /// The reason for wire code `code`.
+    pub fn from_code(code: u32) -> HoldReason {
+        match code {
+            1 => HoldReason::Missed,
+            2 => HoldReason::Rejected,
+            3 => HoldReason::MissedAndRejected,
+            _ => HoldReason::None,
+        }
+    }
+
+    /// What the log and the summary say.
+    pub fn describe(self) -> &'static str {
+        match self {
+            HoldReason::None => "none",
+            HoldReason::Missed => "upstream frames missed their deadline",
+            HoldReason::Rejected => "pose commands rejected",
+            HoldReason::MissedAndRejected => "frames missed and pose commands rejected",
+        }
+    }
+}
+
+/// Holds so far: how many, how long, why the last one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct HoldStats {
+    /// Times the supervisor entered hold.
+    pub holds: u64,
+    /// Frames spent in hold, all holds together.
+    pub frames: u64,
+    /// The longest hold, frames.
+    pub longest_frames: u64,
+    /// Why the last hold began.
+    pub last_reason: HoldReason,
+    /// Bad frames bridged without a hold (each a late or rejected frame
+    /// within `graph.hold_after_misses`).
+    pub bridged: u64,
 }
 
 impl SupervisorOutput {
@@ -140,6 +215,7 @@ pub struct AxisFaultInfo {
 #[derive(Debug, Clone)]
 pub struct Supervisor {
     cfg: SupervisorConfig,
+    hold_after: u64,
     misses_before_park: u64,
     platform: StewartPlatform,
     hard: HardLimits,
@@ -152,6 +228,13 @@ pub struct Supervisor {
     target: Option<[f64; 6]>,
     prev_target: Option<[f64; 6]>,
     bad_frames: u64,
+    /// Of `bad_frames`, how many were rejected commands.
+    bad_rejected: u64,
+    /// This frame is bridged (nothing published).
+    bridged: bool,
+    hold: HoldStats,
+    /// Frames of the present hold.
+    hold_frames: u64,
     /// Frames since the engage began waiting for the drives.
     enabling_frames: u64,
     drives_enabled: bool,
@@ -198,6 +281,7 @@ impl Supervisor {
             return Err(SupervisorError::ParkUnreachable);
         }
         Ok(Supervisor {
+            hold_after: u64::from(graph.hold_after_misses.max(1)),
             misses_before_park: u64::from(graph.misses_before_park),
             filter: LegFilter::new(park_legs, FRAME_PERIOD_S, &hard),
             cfg,
@@ -210,6 +294,10 @@ impl Supervisor {
             target: None,
             prev_target: None,
             bad_frames: 0,
+            bad_rejected: 0,
+            bridged: false,
+            hold: HoldStats::default(),
+            hold_frames: 0,
             enabling_frames: 0,
             drives_enabled: false,
             drives_ready_before: false,
@@ -240,6 +328,12 @@ impl Supervisor {
     /// Frames in running or hold where the filter changed the command.
     pub fn interventions(&self) -> u64 {
         self.interventions
+    }
+
+    /// Holds so far: count, durations, the last one's reason, frames
+    /// bridged without one.
+    pub fn holds(&self) -> HoldStats {
+        self.hold
     }
 
     /// Rejected pose commands.
@@ -326,6 +420,7 @@ impl Supervisor {
     /// the limit filter, return the leg command.
     pub fn check(&mut self, input: &SupervisorInput) -> SupervisorOutput {
         let fault_before = self.state == SupervisorState::Fault;
+        self.bridged = false;
         let fresh = self.accept(input);
         if let Some(fb) = input.feedback {
             if !self.located {
@@ -339,6 +434,19 @@ impl Supervisor {
         // A fault latched this frame shows for at least this frame.
         let recoverable = fault_before && self.may_recover(input);
         self.advance(fresh, input, recoverable);
+        if self.state == SupervisorState::Hold {
+            self.hold_frames += 1;
+            self.hold.frames += 1;
+            self.hold.longest_frames = self.hold.longest_frames.max(self.hold_frames);
+        }
+        let bridged = self.bridged
+            && matches!(
+                self.state,
+                SupervisorState::Running | SupervisorState::Engaging
+            );
+        if bridged {
+            self.hold.bridged += 1;
+        }
         let enable = self.drives_expected();
         self.drives_enabled = enable;
         SupervisorOutput {
@@ -349,6 +457,7 @@ impl Supervisor {
             // edge is harmless when they have no fault.
             reset: enable && !self.drives_ready(input.feedback),
             state: self.state,
+            publish: !bridged,
         }
     }
 
@@ -398,11 +507,13 @@ impl Supervisor {
                 self.prev_target = self.target.or(Some(l));
                 self.target = Some(l);
                 self.bad_frames = 0;
+                self.bad_rejected = 0;
                 true
             }
             None => {
-                let bad = u64::from(input.missed) + u64::from(input.command.is_some());
-                self.bad_frames += bad;
+                let rejected = u64::from(input.command.is_some());
+                self.bad_frames += u64::from(input.missed) + rejected;
+                self.bad_rejected += rejected;
                 // The reference stops moving while nothing valid arrives.
                 self.prev_target = self.target;
                 false
@@ -499,6 +610,9 @@ impl Supervisor {
                 }
             }
             S::Engaging => {
+                if self.bridge(fresh) {
+                    return;
+                }
                 if !fresh && self.bad_frames > 0 {
                     self.hold_from = S::Engaging;
                     self.go(S::Hold);
@@ -510,7 +624,7 @@ impl Supervisor {
                 }
                 let target = self.target.unwrap_or(self.park_legs);
                 let track = self.engage_tracking();
-                self.step_counted(&target, &v_ref, &track, false);
+                self.step_frames(&target, &v_ref, &track, false, input.frames);
                 if self.filter.settled(
                     &target,
                     &v_ref,
@@ -521,6 +635,9 @@ impl Supervisor {
                 }
             }
             S::Running => {
+                if self.bridge(fresh) {
+                    return;
+                }
                 if !fresh && self.bad_frames > 0 {
                     self.hold_from = S::Running;
                     self.go(S::Hold);
@@ -529,7 +646,7 @@ impl Supervisor {
                 }
                 let target = self.target.unwrap_or(self.park_legs);
                 let track = self.full_tracking();
-                self.step_counted(&target, &v_ref, &track, true);
+                self.step_frames(&target, &v_ref, &track, true, input.frames);
             }
             S::Hold => {
                 if fresh {
@@ -541,7 +658,7 @@ impl Supervisor {
                     } else {
                         self.full_tracking()
                     };
-                    self.step_counted(&target, &v_ref, &track, back == S::Running);
+                    self.step_frames(&target, &v_ref, &track, back == S::Running, input.frames);
                     return;
                 }
                 if self.bad_frames >= self.misses_before_park {
@@ -580,6 +697,30 @@ impl Supervisor {
         }
     }
 
+    /// A bad frame within `hold_after_misses`: no step, no state change,
+    /// nothing published (the drives extrapolate; the late frame, when it
+    /// comes, is the next step). True when bridged.
+    fn bridge(&mut self, fresh: bool) -> bool {
+        self.bridged = !fresh && self.bad_frames > 0 && self.bad_frames < self.hold_after;
+        self.bridged
+    }
+
+    /// Step the filter once per frame period covered (at most
+    /// `misses_before_park`).
+    fn step_frames(
+        &mut self,
+        target: &[f64; 6],
+        v_ref: &[f64; 6],
+        track: &Tracking,
+        follow: bool,
+        frames: u32,
+    ) {
+        let n = u64::from(frames.max(1)).min(self.misses_before_park.max(1));
+        for _ in 0..n {
+            self.step_counted(target, v_ref, track, follow);
+        }
+    }
+
     /// Step the filter; a hard-limit cut is always an intervention, a
     /// deviation from the target only where the target should pass unchanged
     /// (`follow`: running).
@@ -603,9 +744,19 @@ impl Supervisor {
         }
     }
 
+    /// Hold: from running, keep the last accepted target (the output is
+    /// on it, or ramps to it at the full limits); from engaging, stop where
+    /// the engage ramp is, at the engage ramp's limits (the target may be
+    /// far: holding it would be a jump at the full limits).
     fn track_hold(&mut self) {
-        let target = self.target.unwrap_or(*self.filter.position());
-        let track = self.full_tracking();
+        let (target, track) = if self.hold_from == SupervisorState::Engaging {
+            (*self.filter.position(), self.engage_tracking())
+        } else {
+            (
+                self.target.unwrap_or(*self.filter.position()),
+                self.full_tracking(),
+            )
+        };
         self.step_counted(&target, &[0.0; 6], &track, false);
     }
 
@@ -692,6 +843,16 @@ impl Supervisor {
 
     fn go(&mut self, to: SupervisorState) {
         if self.state != to {
+            if to == SupervisorState::Hold {
+                self.hold.holds += 1;
+                self.hold_frames = 0;
+                let missed = self.bad_frames > self.bad_rejected;
+                self.hold.last_reason = match (missed, self.bad_rejected > 0) {
+                    (true, true) => HoldReason::MissedAndRejected,
+                    (false, true) => HoldReason::Rejected,
+                    _ => HoldReason::Missed,
+                };
+            }
             self.state = to;
             self.transitions += 1;
         }

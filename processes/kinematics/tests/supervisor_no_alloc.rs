@@ -54,6 +54,7 @@ fn every_state_runs_without_allocating() {
         };
         let silent = (1000..1400).contains(&k);
         let out = sup.check(&SupervisorInput {
+            frames: 1,
             command: (!silent).then_some(&pose),
             missed: u32::from(silent),
             feedback: Some(&fb),

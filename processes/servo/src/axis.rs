@@ -110,6 +110,8 @@ pub struct ServoAxis {
     power_sum_w: f64,
     /// `Σ |i|²` over the substeps of this speed-loop period, A².
     i2_sum_a2: f64,
+    /// Largest |i_dq|² since [`ServoAxis::take_peak_current_a`], A².
+    peak_i2_a2: f64,
     brake: Brake,
     i2t_a2s: f64,
 }
@@ -143,6 +145,14 @@ impl ServoAxis {
                 x_m,
                 (cfg.control.reference_smoothing_s * cfg.control.position_loop_hz).round() as usize,
                 cfg.faults.quick_stop_decel_mps2,
+            )
+            .extrapolating(
+                cfg.control.setpoint_extrapolation_s,
+                if cfg.faults.software_limits_enabled {
+                    (limits.min_m, limits.max_m)
+                } else {
+                    (f64::NEG_INFINITY, f64::INFINITY)
+                },
             ),
             target_vel_mps: 0.0,
             target_iq_a: 0.0,
@@ -169,6 +179,7 @@ impl ServoAxis {
             bus,
             power_sum_w: 0.0,
             i2_sum_a2: 0.0,
+            peak_i2_a2: 0.0,
             brake: Brake::default(),
             i2t_a2s: 0.0,
             p,
@@ -264,6 +275,13 @@ impl ServoAxis {
     /// they are enabled). Ignored unless *operation enabled*; always feeds
     /// the command watchdog.
     pub fn set_target_position_m(&mut self, leg_m: f64) {
+        self.set_target_position_over_m(leg_m, self.frame_s);
+    }
+
+    /// CSP setpoint reached `segment_s` from now (the frame period for
+    /// [`Self::set_target_position_m`]; the servo process ends segments on
+    /// the frame grid). Otherwise the same.
+    pub fn set_target_position_over_m(&mut self, leg_m: f64, segment_s: f64) {
         // A NaN or infinite setpoint is no setpoint: ignored, and it does
         // not feed the command watchdog.
         if !leg_m.is_finite() {
@@ -279,7 +297,7 @@ impl ServoAxis {
         }
         self.limit_clamped = target != leg_m;
         let vmax = self.p.leg_speed_mps(self.p.max_speed_rad_s);
-        self.demand.set_target(target, self.frame_s, vmax);
+        self.demand.set_target(target, segment_s.max(1e-4), vmax);
     }
 
     /// CSV target leg speed, m/s.
@@ -408,7 +426,9 @@ impl ServoAxis {
             }
         }
 
-        self.i2_sum_a2 += self.motor.magnitude_sq_a2();
+        let i2 = self.motor.magnitude_sq_a2();
+        self.i2_sum_a2 += i2;
+        self.peak_i2_a2 = self.peak_i2_a2.max(i2);
         // DC bus (R·C ≈ 0.56 ms) and I²t integrate at the speed-loop rate
         // with the mean inverter power and the i²·dt of its substeps (the
         // sums scaled once per period, not once per substep).
@@ -675,6 +695,15 @@ impl ServoAxis {
         } else {
             0.0
         }
+    }
+
+    /// Largest current magnitude |i_dq| since the last call, A
+    /// (amplitude-invariant: phase-current peak); the overcurrent trip
+    /// compares the same magnitude with `servo.faults.overcurrent_a`.
+    pub fn take_peak_current_a(&mut self) -> f64 {
+        let peak = self.peak_i2_a2.sqrt();
+        self.peak_i2_a2 = 0.0;
+        peak
     }
 
     /// q current, A (amplitude-invariant: phase-current peak).

@@ -8,10 +8,16 @@
 //! frame period `T`, at constant velocity `(target − now) / T` (limited to
 //! the maximum speed), then holds there if the next setpoint is late. With
 //! setpoints every `T` it passes through each setpoint one frame after it
-//! arrived. If the next setpoint is late, the raw demand does not stop
-//! dead: it carries on from its velocity, decelerating at the quick-stop
-//! rate, until a setpoint arrives (then a new segment starts from where it
-//! is) or the command watchdog stops the axis.
+//! arrived; the caller may give a segment another length (the servo
+//! process ends each on the frame grid, [`crate::realtime`]). If the next
+//! setpoint is late, the raw demand does not stop dead: it carries on at
+//! its velocity for up to `servo.control.setpoint_extrapolation_s` (the
+//! setpoint extrapolation of field-bus drives: a setpoint that comes late
+//! finds the demand where the motion would have taken it), then
+//! decelerates at the quick-stop rate, until a setpoint arrives (then a new
+//! segment starts from where it is) or the command watchdog stops the axis.
+//! The extrapolation turns into the deceleration early enough that the
+//! demand stops inside the software position limits.
 //!
 //! **Smoothing**: the raw demand then goes through a moving average over
 //! `W = servo.control.reference_smoothing_s` (one frame by default), the
@@ -29,7 +35,11 @@
 enum Mode {
     /// Linear segment towards `target_m`, or holding at it.
     Csp { target_m: f64 },
-    /// Setpoint late: the raw demand decelerates at the coast rate.
+    /// Setpoint late: the raw demand carries on at its velocity for
+    /// `left_s` more.
+    Extrapolate { left_s: f64 },
+    /// Setpoint late for longer: the raw demand decelerates at the coast
+    /// rate.
     Coast,
     /// Decelerating at `decel_mps2` to standstill (bypasses the filter).
     Ramp { decel_mps2: f64 },
@@ -102,6 +112,9 @@ pub struct Demand {
     raw_vel_mps: f64,
     filter: Option<MovingAverage>,
     coast_decel_mps2: f64,
+    extrapolation_s: f64,
+    /// Software position limits the extrapolation stops inside, m.
+    limits_m: (f64, f64),
     /// Demand position (after smoothing), m.
     pub pos_m: f64,
     /// Demand velocity (after smoothing), m/s.
@@ -113,7 +126,8 @@ pub struct Demand {
 impl Demand {
     /// A generator holding at `pos_m`, smoothing over `window` substeps
     /// (0 or 1 = no smoothing), decelerating at `coast_decel_mps2` when a
-    /// setpoint is late. Allocates the filter once.
+    /// setpoint is late (no extrapolation: see [`Demand::extrapolating`]).
+    /// Allocates the filter once.
     pub fn new(pos_m: f64, window: usize, coast_decel_mps2: f64) -> Self {
         Demand {
             mode: Mode::Csp { target_m: pos_m },
@@ -121,10 +135,21 @@ impl Demand {
             raw_vel_mps: 0.0,
             filter: (window > 1).then(|| MovingAverage::new(window, pos_m)),
             coast_decel_mps2,
+            extrapolation_s: 0.0,
+            limits_m: (f64::NEG_INFINITY, f64::INFINITY),
             pos_m,
             vel_mps: 0.0,
             speed_limited: false,
         }
+    }
+
+    /// Carry on at the velocity for up to `extrapolation_s` when a setpoint
+    /// is late, turning into the deceleration in time to stop inside
+    /// `limits_m` (min, max).
+    pub fn extrapolating(mut self, extrapolation_s: f64, limits_m: (f64, f64)) -> Self {
+        self.extrapolation_s = extrapolation_s.max(0.0);
+        self.limits_m = limits_m;
+        self
     }
 
     /// Hold at `pos_m` from now on (O(1), no allocation).
@@ -175,13 +200,35 @@ impl Demand {
                     let next = self.raw_pos_m + self.raw_vel_mps * dt;
                     if (next - target_m) * self.raw_vel_mps >= 0.0 {
                         // Segment done; the next setpoint is due now. Until
-                        // it comes, carry on decelerating.
+                        // it comes, carry on (extrapolate, then decelerate).
                         self.raw_pos_m = target_m;
-                        self.mode = Mode::Coast;
+                        self.mode = if self.extrapolation_s > 0.0 {
+                            Mode::Extrapolate {
+                                left_s: self.extrapolation_s,
+                            }
+                        } else {
+                            Mode::Coast
+                        };
                     } else {
                         self.raw_pos_m = next;
                     }
                 }
+                self.filter_output(dt);
+            }
+            Mode::Extrapolate { left_s } => {
+                let next = self.raw_pos_m + self.raw_vel_mps * dt;
+                // Decelerating from `next` must stop inside the limits.
+                let stop =
+                    next + 0.5 * self.raw_vel_mps * self.raw_vel_mps.abs() / self.coast_decel_mps2;
+                if left_s <= 0.0 || stop <= self.limits_m.0 || stop >= self.limits_m.1 {
+                    self.mode = Mode::Coast;
+                    self.advance(dt);
+                    return;
+                }
+                self.raw_pos_m = next;
+                self.mode = Mode::Extrapolate {
+                    left_s: left_s - dt,
+                };
                 self.filter_output(dt);
             }
             Mode::Coast => {

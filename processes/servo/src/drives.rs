@@ -138,6 +138,15 @@ impl ServoDrives {
         }
     }
 
+    /// Hand every axis a new setpoint reached `segment_s` from now (the
+    /// servo process ends each segment on the frame grid,
+    /// [`crate::realtime`]).
+    pub fn set_setpoint_over(&mut self, legs_m: &[f64; 6], segment_s: f64) {
+        for (axis, &l) in self.axes.iter_mut().zip(legs_m) {
+            axis.set_target_position_over_m(l, segment_s);
+        }
+    }
+
     /// Advance the emulation by `elapsed_s` of wall-clock or simulated time:
     /// as many 62.5 µs substeps as fit, the remainder carried to the next
     /// call. Returns the number of substeps run.
@@ -221,6 +230,11 @@ impl ServoDrives {
             Ok(p) => self.pose.set(p),
             Err(_) => self.fk_failures.set(self.fk_failures.get() + 1),
         }
+    }
+
+    /// Each axis's largest current magnitude since the last call, A.
+    pub fn take_peak_currents_a(&mut self) -> [f64; 6] {
+        std::array::from_fn(|i| self.axes[i].take_peak_current_a())
     }
 
     /// Feedback as published to the rest of the graph.

@@ -97,6 +97,12 @@ impl FrameGrid {
         }
     }
 
+    /// The estimated grid instant of the last origin seen, ns (`None`
+    /// before the first origin).
+    pub fn last_instant_ns(&self) -> Option<u64> {
+        (self.last_ns != 0).then_some(self.last_ns)
+    }
+
     /// The earliest instant the frame after the last one seen can have as
     /// its origin, ns (`None` before the first origin).
     pub fn next_ns(&self) -> Option<u64> {

@@ -77,6 +77,7 @@ pub mod load;
 pub mod motor;
 pub mod node;
 pub mod params;
+pub mod realtime;
 
 pub use axis::{OperationMode, ServoAxis};
 pub use cia402::{controlword, DriveState};
@@ -84,3 +85,4 @@ pub use drives::ServoDrives;
 pub use error::ServoError;
 pub use fault::DriveFault;
 pub use params::{DriveParams, LegLimits};
+pub use realtime::WallClockDrives;

@@ -1,12 +1,9 @@
 //! The servo-emulator process (`hexacue node servo`).
 //!
-//! The physics runs in wall-clock time: every wake-up advances the drives by
-//! exactly the time elapsed since the previous one (62.5 µs substeps, the
-//! remainder carried), then publishes the feedback; between two commands
-//! one extra wake-up catches the physics up ([`PRE_ADVANCE_NS`]) to just
-//! short of when the next command can first exist
-//! ([`LOOKAHEAD_MARGIN_NS`]), so the command's own wake-up has only a few
-//! tenths of a millisecond of physics left to compute. It wakes on each leg
+//! The physics runs in wall-clock time ([`WallClockDrives`]: every wake-up
+//! advances the drives by the time elapsed, setpoints end on the frame
+//! grid, one catch-up wake-up between two commands), then publishes the
+//! feedback. It wakes on each leg
 //! command and otherwise at least once per frame, so it keeps running when
 //! commands stop — the drives' own command watchdog then quick-stops them.
 //! The platform starts where a previous servo of the graph left it (the
@@ -19,7 +16,7 @@ use anyhow::Context;
 use hexacue_common::config::Config;
 use hexacue_common::constants::{FRAME_PERIOD_NS, FRAME_PERIOD_S};
 use hexacue_common::wire::{
-    FrameHeader, LegCommand, ProcessState, ServoFeedback, StageKind, Topic, ENABLE_OFF,
+    FrameHeader, LegCommand, ProcessState, ServoFeedback, StageKind, Topic,
 };
 use hexacue_kinematics::StewartPlatform;
 use hexacue_runtime::deadline::LinkDeadline;
@@ -30,7 +27,7 @@ use hexacue_runtime::stage::FrameStats;
 use hexacue_runtime::time::monotonic_ns;
 use hexacue_runtime::RuntimeError;
 
-use crate::grid::FrameGrid;
+use crate::realtime::WallClockDrives;
 use crate::{controlword, ServoDrives};
 
 /// Options of `hexacue node servo`.
@@ -41,46 +38,17 @@ pub struct NodeArgs {
     pub process: ProcessArgs,
 }
 
-/// Longest physics step taken at once after a stall, s.
-const MAX_ADVANCE_S: f64 = 0.5;
-
-/// While frames flow, the drives' physics is caught up once between two
-/// commands, this long after the previous step (the socket timeout rounds
-/// up to the kernel tick, 4 ms here, so the wake-up comes 12–16 ms after
-/// the last command, before the next is due): the physics is causal, so
-/// advancing the drives with the setpoint in force then is exactly what the
-/// next command's wake-up would compute first, and that wake-up, the
-/// critical path of the frame, is left with only the few ms since.
-pub const PRE_ADVANCE_NS: u64 = 12_000_000;
-
-/// How far short of the next command's earliest origin the catch-up stops.
-/// The input publishes on an absolute 20 ms grid, late by its clock's
-/// lateness (≥ 0), so no command's origin comes before its grid instant;
-/// [`FrameGrid`] estimates the grid from the origins, within the smallest
-/// lateness of the last 16 frames (a few µs here). Up to the next instant
-/// the setpoint in force is the present one, so the catch-up can run the
-/// physics that far ahead of the wall clock — it is what the next command's
-/// wake-up would compute first — and leave that wake-up, the critical path,
-/// this margin plus the input's lateness and the chain's latency of physics
-/// (≈ 0.1 ms: 2 substeps). The margin covers the estimate's error; should a
-/// command come earlier still, its setpoint takes effect at the physics'
-/// time instead, that much late, once.
-pub const LOOKAHEAD_MARGIN_NS: u64 = 50_000;
-
 /// The servo-emulator process: the drives and their ports.
 #[derive(Debug)]
 pub struct ServoNode {
     started: Started,
-    drives: ServoDrives,
+    drives: WallClockDrives,
     sub: FrameSubscriber<LegCommand>,
     publ: FramePublisher<ServoFeedback>,
     rejected: u64,
     link: LinkDeadline,
     stats: FrameStats,
     last: FrameHeader,
-    last_step: u64,
-    pre_advanced: bool,
-    grid: FrameGrid,
 }
 
 impl ServoNode {
@@ -117,16 +85,13 @@ impl ServoNode {
         started.ready()?;
         Ok(ServoNode {
             started,
-            drives,
+            drives: WallClockDrives::new(drives, monotonic_ns()),
             sub,
             publ,
             rejected: 0,
             link: LinkDeadline::new(deadline_ns, FRAME_PERIOD_NS),
             stats: FrameStats::default(),
             last: FrameHeader::default(),
-            last_step: monotonic_ns(),
-            pre_advanced: false,
-            grid: FrameGrid::new(),
         })
     }
 
@@ -138,31 +103,17 @@ impl ServoNode {
             .timeout_ns(now)
             .unwrap_or(FRAME_PERIOD_NS)
             .min(FRAME_PERIOD_NS);
-        // Catch the physics up between two commands ([`PRE_ADVANCE_NS`]).
-        let pre_at = self.last_step + PRE_ADVANCE_NS;
-        let early =
-            if self.link.is_up() && !self.pre_advanced && pre_at > now && pre_at - now < timeout {
-                Some(self.sub.wait(Some(pre_at - now))?)
-            } else {
-                None
-            };
+        // Catch the physics up between two commands.
+        let early = match self.drives.catch_up_at_ns() {
+            Some(at) if self.link.is_up() && at > now && at - now < timeout => {
+                Some(self.sub.wait(Some(at - now))?)
+            }
+            _ => None,
+        };
         match early {
             Some(Woken::Timeout) => {
-                let t = monotonic_ns();
-                // Up to the next command's earliest origin, never more than a
-                // frame ahead of the wall clock ([`LOOKAHEAD_MARGIN_NS`]).
-                let next_origin = self
-                    .grid
-                    .next_ns()
-                    .unwrap_or(self.last.origin_time_ns + FRAME_PERIOD_NS);
-                let until = t
-                    .max(next_origin.saturating_sub(LOOKAHEAD_MARGIN_NS))
-                    .min(t + FRAME_PERIOD_NS);
-                let elapsed_s =
-                    (until.saturating_sub(self.last_step) as f64 * 1e-9).min(MAX_ADVANCE_S);
-                self.last_step = until;
-                self.drives.advance(elapsed_s);
-                self.pre_advanced = true;
+                self.drives
+                    .catch_up(monotonic_ns(), self.last.origin_time_ns);
                 return Ok(());
             }
             Some(Woken::Notified) => {}
@@ -180,25 +131,12 @@ impl ServoNode {
             }
             ok
         });
-        // Physics up to now with the previous setpoint, then the new one.
-        // The physics may be ahead of the wall clock after a catch-up: then
-        // nothing is left to advance, and its time stays where it is.
-        let elapsed_s = (woke.saturating_sub(self.last_step) as f64 * 1e-9).min(MAX_ADVANCE_S);
-        self.last_step = self.last_step.max(woke);
-        self.drives.advance(elapsed_s);
-        if let Some(c) = &cmd {
-            self.drives.follow_enable(c.value.enable);
-            if c.value.enable != ENABLE_OFF {
-                self.drives.set_setpoint(&c.value.leg_length_m);
-            }
-            if c.fresh {
-                self.link.arrived(woke);
-                self.last = c.header;
-                self.grid.observe(c.header.origin_time_ns);
-                self.pre_advanced = false;
-            }
+        self.drives.wake(woke, cmd.as_ref());
+        if let Some(c) = cmd.as_ref().filter(|c| c.fresh) {
+            self.link.arrived(woke);
+            self.last = c.header;
         }
-        let feedback = self.drives.feedback();
+        let feedback = self.drives.drives().feedback();
         let sent = if self.started.poisoned() {
             feedback.poisoned()
         } else {

@@ -8,6 +8,7 @@ mod common;
 mod current_loop;
 mod faults;
 mod holding;
+mod late_frames;
 mod limits;
 mod no_alloc;
 mod tracking;

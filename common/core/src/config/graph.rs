@@ -15,6 +15,11 @@ pub struct GraphConfig {
     /// Grace added to the 20 ms period before a link counts a miss, ms.
     pub deadline_grace_ms: f64,
     /// Consecutive missed (or rejected) upstream frames after which the
+    /// supervisor holds; fewer are bridged without a state change (the
+    /// drives extrapolate the motion, and the late frame, when it comes,
+    /// is the next step). 1 = hold at the first miss.
+    pub hold_after_misses: u32,
+    /// Consecutive missed (or rejected) upstream frames after which the
     /// supervisor leaves hold and parks.
     pub misses_before_park: u32,
     /// Consecutive missed servo-feedback deadlines after which the
@@ -169,7 +174,12 @@ impl Default for GraphConfig {
         GraphConfig {
             // The default: a frame is missed after 20 ms + 5 ms.
             deadline_grace_ms: 5.0,
-            // The default: three consecutive misses (60 ms) park.
+            // One: hold at the first miss. Two would bridge a single late
+            // frame (this VM under CPU and disk load wakes a SCHED_FIFO
+            // thread up to ≈ 24 ms late); measured in the servo's
+            // late_frames tests, not yet shown to help (docs/faults.md).
+            hold_after_misses: 1,
+            // Three consecutive misses (65 ms of silence) park.
             misses_before_park: 3,
             // Same count as for the command link: 3 periods (≈ 65 ms)
             // without feedback while enabled is a lost drive.
@@ -247,6 +257,15 @@ impl GraphConfig {
             self.misses_before_park,
             (1..=1000).contains(&self.misses_before_park),
             "an integer from 1 to 1000",
+        )?;
+        check(
+            "graph.hold_after_misses",
+            self.hold_after_misses,
+            (1..=self.misses_before_park).contains(&self.hold_after_misses),
+            &format!(
+                "an integer from 1 to graph.misses_before_park ({})",
+                self.misses_before_park
+            ),
         )?;
         check(
             "graph.feedback_misses_before_fault",

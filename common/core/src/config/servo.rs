@@ -130,6 +130,11 @@ pub struct ControlConfig {
     /// Window of the moving-average position-reference filter after the
     /// linear interpolation, s (0 = plain linear interpolation).
     pub reference_smoothing_s: f64,
+    /// How long the demand carries on at its velocity when the next
+    /// setpoint is late, before it decelerates at the quick-stop rate, s
+    /// (0 = decelerate at once). Drives on a field bus call this setpoint
+    /// extrapolation.
+    pub setpoint_extrapolation_s: f64,
     /// Encoder resolution, bits per motor revolution.
     pub encoder_bits: u32,
     /// Rate of the load-mapping update (FK pose, Jacobian, leg-space mass
@@ -287,6 +292,11 @@ impl Default for ControlConfig {
             // the frame boundaries) for 10 ms more delay; industrial drives
             // offer this as position-reference smoothing.
             reference_smoothing_s: 0.02,
+            // Off: decelerate at once, as before. One frame (0.02) lets a
+            // setpoint up to a frame late find the demand where the motion
+            // would have taken it; measured in the servo's late_frames
+            // tests, not yet shown to help under load (docs/faults.md).
+            setpoint_extrapolation_s: 0.0,
             // 20-bit incremental/absolute encoder (common on this class).
             encoder_bits: 20,
             // 2 ms: legs move ≤ 1 mm in that time (0.5 m/s), a relative
@@ -624,6 +634,12 @@ impl ControlConfig {
             self.reference_smoothing_s,
             0.0,
             0.2,
+        )?;
+        check_range(
+            &format!("{k}.setpoint_extrapolation_s"),
+            self.setpoint_extrapolation_s,
+            0.0,
+            0.1,
         )?;
         check(
             &format!("{k}.encoder_bits"),

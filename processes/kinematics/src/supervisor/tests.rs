@@ -32,7 +32,10 @@ struct Rig {
 
 impl Rig {
     fn new() -> Rig {
-        let cfg = Config::default();
+        Rig::with(Config::default())
+    }
+
+    fn with(cfg: Config) -> Rig {
         let platform = StewartPlatform::new(&cfg.kinematics).expect("default rig");
         let sup = Supervisor::new(&cfg.graph, platform).expect("default supervisor");
         let actual = platform_neutral();
@@ -75,6 +78,7 @@ impl Rig {
     fn frame(&mut self, pose: Option<Pose>) -> SupervisorOutput {
         let fb = self.feedback();
         let input = SupervisorInput {
+            frames: 1,
             command: pose.as_ref(),
             missed: u32::from(pose.is_none()),
             feedback: self.feedback.then_some(&fb),
@@ -119,20 +123,23 @@ impl Rig {
     fn assert_limits(&self) {
         let h = *self.sup.hard_limits();
         let tol = 1e-9;
-        for (k, o) in self.outputs.iter().enumerate() {
+        // What was sent (a bridged frame sends nothing).
+        let sent: Vec<SupervisorOutput> =
+            self.outputs.iter().filter(|o| o.publish).copied().collect();
+        let outputs = &sent;
+        for (k, o) in outputs.iter().enumerate() {
             for l in o.legs_m {
                 assert!(
                     l.is_finite() && l >= h.lo_m - tol && l <= h.hi_m + tol,
                     "frame {k}: leg {l}"
                 );
             }
-            if k >= 1 && o.enable && self.outputs[k - 1].enable {
+            if k >= 1 && o.enable && outputs[k - 1].enable {
                 for i in 0..6 {
-                    let v = (o.legs_m[i] - self.outputs[k - 1].legs_m[i]) / DT;
+                    let v = (o.legs_m[i] - outputs[k - 1].legs_m[i]) / DT;
                     assert!(v.abs() <= h.v_mps * (1.0 + 1e-9), "frame {k}: velocity {v}");
-                    if k >= 2 && self.outputs[k - 2].enable {
-                        let v0 =
-                            (self.outputs[k - 1].legs_m[i] - self.outputs[k - 2].legs_m[i]) / DT;
+                    if k >= 2 && outputs[k - 2].enable {
+                        let v0 = (outputs[k - 1].legs_m[i] - outputs[k - 2].legs_m[i]) / DT;
                         let a = (v - v0) / DT;
                         assert!(
                             a.abs() <= h.a_mps2 * (1.0 + 1e-6),
@@ -266,6 +273,76 @@ fn silence_holds_then_parks_after_the_configured_misses_then_reengages() {
     // Upstream comes back: still engage-requested, so it re-engages.
     rig.engage_and_run(|k| Some(ride(k + 9000)));
     rig.assert_limits();
+}
+
+#[test]
+fn late_frames_bridge_then_hold_with_hysteresis_and_every_hold_is_counted() {
+    let mut cfg = Config::default();
+    cfg.graph.hold_after_misses = 2;
+    let mut rig = Rig::with(cfg);
+    rig.engage_and_run(|k| Some(ride(k)));
+    rig.run(50, |k| Some(ride(k + 3000)));
+    let transitions = rig.sup.transitions();
+    // A single late frame: bridged (nothing published, no state change),
+    // then the late frame itself is the next step.
+    let bridged = rig.frame(None);
+    assert_eq!((bridged.state, bridged.publish), (S::Running, false));
+    let late = rig.frame(Some(ride(3051)));
+    assert_eq!((late.state, late.publish), (S::Running, true));
+    assert_eq!(rig.sup.transitions(), transitions, "no state change");
+    assert_eq!(rig.sup.holds().holds, 0);
+    assert_eq!(rig.sup.holds().bridged, 1);
+    // Every other frame late: bridged each time, never a hold.
+    for k in 0..21 {
+        let pose = (k % 2 == 0).then(|| ride(3052 + k));
+        let out = rig.frame(pose);
+        assert_eq!(out.state, S::Running, "frame {k}");
+        assert_eq!(out.publish, pose.is_some(), "frame {k}");
+    }
+    assert_eq!(rig.sup.holds().holds, 0);
+    // Two in a row: a hold, counted with its reason and length; one valid
+    // frame brings it back.
+    rig.frame(None);
+    let held = rig.frame(None);
+    assert_eq!((held.state, held.publish), (S::Hold, true));
+    let back = rig.frame(Some(ride(3080)));
+    assert_eq!(back.state, S::Running);
+    let h = rig.sup.holds();
+    assert_eq!((h.holds, h.frames, h.longest_frames), (1, 1, 1));
+    assert_eq!(h.last_reason, super::HoldReason::Missed);
+    // A rejected pose and a miss together: a hold for both reasons.
+    let mut bad = ride(3081);
+    bad.x_m = f64::NAN;
+    rig.frame(Some(bad));
+    rig.frame(None);
+    rig.frame(None);
+    assert_eq!(rig.sup.state(), S::Parking, "three bad frames park");
+    let h = rig.sup.holds();
+    assert_eq!((h.holds, h.frames, h.longest_frames), (2, 2, 1));
+    assert_eq!(h.last_reason, super::HoldReason::MissedAndRejected);
+    rig.assert_limits();
+}
+
+#[test]
+fn a_hold_while_engaging_stops_the_ramp_instead_of_chasing_the_target() {
+    let mut rig = Rig::at_park();
+    rig.sup.control(ControlCommand::Engage);
+    // Far from the live pose: the engage ramp is under way.
+    for k in 0..40 {
+        rig.frame(Some(ride(k)));
+    }
+    assert_eq!(rig.sup.state(), S::Engaging);
+    let before = *rig.outputs.last().expect("frames");
+    let held = rig.frame(None);
+    assert_eq!(held.state, S::Hold);
+    let cfg = Config::default().graph.supervisor;
+    for i in 0..6 {
+        let dv = (held.velocity_mps[i] - before.velocity_mps[i]).abs();
+        assert!(
+            dv <= cfg.engage_acceleration_mps2 * DT + 1e-9,
+            "leg {i}: velocity changed by {dv} m/s in a hold from engaging"
+        );
+    }
 }
 
 #[test]
@@ -510,6 +587,7 @@ fn drives_that_never_enable_time_out() {
         let fb = rig.feedback();
         let pose = ride(k);
         rig.sup.check(&SupervisorInput {
+            frames: 1,
             command: Some(&pose),
             missed: 0,
             feedback: Some(&fb),
