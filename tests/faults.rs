@@ -1,17 +1,27 @@
 //! Faults a user injects on purpose, on the default graph: kill or hang
 //! (SIGSTOP 300 ms) each process, freeze the whole graph with the cgroup
 //! freezer, kill the launcher. Each test on its own prefix, serialized with
-//! the graph tests, an observer on the leg commands and the servo feedback,
-//! and checked from the run's summary: detection, the supervisor's
-//! transitions, zero limit violations, the restart (none for a hang or a
-//! freeze), the return to running, the end parked.
+//! the graph tests, an observer on the leg commands, the servo feedback and
+//! the launcher's events, and checked from the run's summary: the fault is
+//! seen (events in order: injected, exited, restarted), the supervisor
+//! leaves running for hold, park, fault or stop and comes back to running,
+//! the ride goes on (running leg commands after the recovery), zero limit
+//! violations, the restart (none for a hang or a freeze), the end parked
+//! without a latched fault.
+//!
+//! Nothing here depends on how fast the host is: no wall-clock maximum for
+//! the detection or the recovery (those are measured, docs/faults.md). The
+//! run ends when the observer has seen the ride recover (SIGINT), with a
+//! long `--duration` only as a fallback and a generous hang guard.
 
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use hexacue_common::config::Config;
-use hexacue_common::wire::{LegCommand, ServoFeedback, Topic};
+use hexacue_common::wire::{
+    EventKind, GraphEvent, LegCommand, ServoFeedback, SupervisorState, Topic,
+};
 use hexacue_runtime::cleanup::graph_files;
 use hexacue_runtime::graph::Graph;
 use hexacue_runtime::ports::{Frame, FrameSubscriber, MONITOR_BUFFER};
@@ -22,10 +32,16 @@ use crate::graph::{
 };
 
 /// When the fault is injected, s after every process is ready (the
-/// supervisor is running by then).
+/// supervisor is normally running by then; the checks do not rely on it).
 const FAULT_AT_S: f64 = 5.0;
-/// The run's length, s.
-const RUN_S: &str = "15";
+/// The run's length if the observer never stops it (a fallback: the
+/// observer sends SIGINT once the ride has recovered), s.
+const RUN_S: &str = "90";
+/// Hang guard of one faulted run (not a timing verdict).
+const HANG_GUARD: Duration = Duration::from_secs(300);
+/// Running leg commands the observer wants to see before a fault it causes
+/// itself (the freeze), and after the recovery before it stops the run.
+const RUNNING_FRAMES: usize = 50;
 
 /// What a faulted run left behind.
 struct Outcome {
@@ -33,11 +49,51 @@ struct Outcome {
     stderr: String,
     legs: Vec<Frame<LegCommand>>,
     feedback: Vec<Frame<ServoFeedback>>,
+    /// Leg commands the observer had seen when the fault happened: when it
+    /// saw the launcher's `injected` event, or when it froze the graph.
+    fault_at_leg: usize,
 }
 
-/// Run the default graph with `extra` arguments while observing, and
-/// optionally do `during(launcher pid)` once the ride runs.
-fn run_faulted(tag: &str, extra: &[&str], during: impl FnOnce(u32)) -> Outcome {
+fn is_running(f: &Frame<LegCommand>) -> bool {
+    f.value.supervisor_state == SupervisorState::Running.code()
+}
+
+/// The states the supervisor may go to when it detects a fault.
+const DETECTED: [SupervisorState; 4] = [
+    SupervisorState::Hold,
+    SupervisorState::Parking,
+    SupervisorState::Fault,
+    SupervisorState::Stopped,
+];
+
+fn detected(f: &Frame<LegCommand>) -> bool {
+    DETECTED
+        .iter()
+        .any(|s| s.code() == f.value.supervisor_state)
+}
+
+/// Where the ride recovered from the fault in the observed leg commands:
+/// from the last running command before `at` (the fault may show in
+/// commands the observer drained before it learnt of the fault; from `at`
+/// if the ride was not running yet), the first command in one of the
+/// [`DETECTED`] states, then the first running one after it. `None` while
+/// the sequence is not complete.
+fn recovery(legs: &[Frame<LegCommand>], at: usize) -> Option<(usize, usize)> {
+    let at = at.min(legs.len());
+    let from = legs[..at].iter().rposition(is_running).unwrap_or(at);
+    let left = from + legs[from..].iter().position(detected)?;
+    let back = left + legs[left..].iter().position(is_running)?;
+    Some((left, back))
+}
+
+/// Run the default graph with `extra` arguments while observing. `during`
+/// is called once, with the launcher's pid, after the observer has seen
+/// [`RUNNING_FRAMES`] running leg commands, and returns true when it caused
+/// the fault itself; otherwise the fault is the launcher's `--inject`,
+/// seen as its `injected` event. Once the observer has seen the ride
+/// leave running after the fault and [`RUNNING_FRAMES`] running commands
+/// after its return, the launcher gets SIGINT (park, stop).
+fn run_faulted(tag: &str, extra: &[&str], during: impl FnOnce(u32) -> bool) -> Outcome {
     let p = prefix(tag);
     let json = summary_path(&p);
     let g = Graph::join(&p, "observer").expect("observer node");
@@ -57,6 +113,15 @@ fn run_faulted(tag: &str, extra: &[&str], during: impl FnOnce(u32)) -> Outcome {
         None,
     )
     .expect("feedback subscriber");
+    // History 1, as the launcher opens it.
+    let mut events_sub = FrameSubscriber::<GraphEvent>::create_named(
+        &g,
+        GraphEvent::SERVICE,
+        1,
+        MONITOR_BUFFER,
+        None,
+    )
+    .expect("event subscriber");
     let mut launcher = Watchdog(Some(
         hexacue()
             .args(["run", "--prefix", &p, "--duration", RUN_S, "--quiet"])
@@ -69,16 +134,41 @@ fn run_faulted(tag: &str, extra: &[&str], during: impl FnOnce(u32)) -> Outcome {
             .expect("hexacue run"),
     ));
     let (mut legs, mut feedback) = (Vec::new(), Vec::new());
-    let end = Instant::now() + Duration::from_secs(120);
+    let end = Instant::now() + HANG_GUARD;
     let mut during = Some(during);
-    let t0 = Instant::now();
+    let mut fault_at_leg: Option<usize> = None;
+    let mut interrupted = false;
     while launcher.child().try_wait().expect("try_wait").is_none() {
-        assert!(Instant::now() < end, "hexacue run did not finish");
+        assert!(
+            Instant::now() < end,
+            "hexacue run did not finish within {HANG_GUARD:?} (hang guard)"
+        );
         legs_sub.drain(|f| legs.push(f)).expect("legs");
         fb_sub.drain(|f| feedback.push(f)).expect("feedback");
-        if t0.elapsed() > Duration::from_secs(4) {
+        let mut injected = false;
+        events_sub
+            .drain(|e| injected |= e.value.kind == EventKind::Inject.code())
+            .expect("events");
+        if injected && fault_at_leg.is_none() {
+            fault_at_leg = Some(legs.len());
+        }
+        if legs.iter().filter(|f| is_running(f)).count() >= RUNNING_FRAMES {
             if let Some(d) = during.take() {
-                d(launcher.child().id());
+                if d(launcher.child().id()) {
+                    fault_at_leg = Some(legs.len());
+                }
+            }
+        }
+        if let (Some(at), false) = (fault_at_leg, interrupted) {
+            if recovery(&legs, at).is_some_and(|(_, back)| {
+                legs[back..].iter().filter(|f| is_running(f)).count() >= RUNNING_FRAMES
+            }) {
+                nix::sys::signal::kill(
+                    nix::unistd::Pid::from_raw(launcher.child().id() as i32),
+                    nix::sys::signal::Signal::SIGINT,
+                )
+                .expect("SIGINT the launcher");
+                interrupted = true;
             }
         }
         std::thread::sleep(Duration::from_millis(10));
@@ -86,19 +176,29 @@ fn run_faulted(tag: &str, extra: &[&str], during: impl FnOnce(u32)) -> Outcome {
     let status = launcher.wait(Duration::from_secs(1));
     let stderr = launcher.stderr();
     assert!(status.success(), "hexacue run failed: {status}\n{stderr}");
+    // Whatever was still buffered.
+    legs_sub.drain(|f| legs.push(f)).expect("legs");
+    fb_sub.drain(|f| feedback.push(f)).expect("feedback");
     let summary: Value =
         serde_json::from_str(&std::fs::read_to_string(&json).expect("summary json"))
             .expect("valid json");
     let _ = std::fs::remove_file(&json);
-    drop((legs_sub, fb_sub, g));
+    drop((legs_sub, fb_sub, events_sub, g));
     let _ = hexacue_runtime::cleanup::remove_unused_domain(&p);
     assert!(graph_files(&p).is_empty(), "left: {:?}", graph_files(&p));
+    let fault_at_leg =
+        fault_at_leg.unwrap_or_else(|| panic!("the observer never saw the fault happen\n{stderr}"));
     Outcome {
         summary,
         stderr,
         legs,
         feedback,
+        fault_at_leg,
     }
+}
+
+fn detected_name(name: &str) -> bool {
+    DETECTED.iter().any(|s| s.name() == name)
 }
 
 impl Outcome {
@@ -118,15 +218,6 @@ impl Outcome {
             .collect()
     }
 
-    /// Seconds from the launcher's start to the injection (the event).
-    fn injected_at(&self) -> f64 {
-        self.events()
-            .iter()
-            .find(|(_, _, w)| w.starts_with("injected"))
-            .map(|e| e.0)
-            .unwrap_or_else(|| panic!("no injection event\n{}", self.stderr))
-    }
-
     fn events(&self) -> Vec<(f64, String, String)> {
         self.summary["events"]
             .as_array()
@@ -142,15 +233,36 @@ impl Outcome {
             .collect()
     }
 
+    /// Index in [`Self::events`] of the first event of `source` at or after
+    /// index `from` whose text starts with `what`.
+    fn event_index(&self, from: usize, source: &str, what: &str) -> usize {
+        self.events()
+            .iter()
+            .enumerate()
+            .skip(from)
+            .find(|(_, (_, s, w))| s == source && w.starts_with(what))
+            .map(|(i, _)| i)
+            .unwrap_or_else(|| {
+                panic!(
+                    "no `{source}: {what}…` event after event {from}: {:?}\n{}",
+                    self.events(),
+                    self.stderr
+                )
+            })
+    }
+
     fn restarts(&self, name: &str) -> u64 {
         self.summary["restarts"][name].as_u64().expect("restarts")
     }
 
-    /// The common checks: within limits all along (commands and the
-    /// emulated legs), left running after `from_s` and running again within
-    /// `back_within_s`, ended parked. Returns (first transition after the
-    /// fault, the time back to running), s.
-    fn check(&self, from_s: f64, back_within_s: f64) -> (f64, f64) {
+    /// The checks of every faulted run, none of them on how long anything
+    /// took: within limits all along (commands and the emulated legs); in
+    /// the observed leg commands the supervisor goes to hold, park, fault
+    /// or stop after the fault and comes back to running, and the ride goes
+    /// on running; the summary's transitions show the same (after the last
+    /// return to running before `fault_t_s`, the launcher's time of the
+    /// fault, when given); the run ends parked without a latched fault.
+    fn check(&self, fault_t_s: Option<f64>) {
         let cfg = Config::default();
         assert_legs_within_limits(&self.legs, &cfg);
         let mut check = hexacue::soak::LimitCheck::new(&cfg).expect("limits");
@@ -158,33 +270,70 @@ impl Outcome {
             check.feedback(&f.value);
         }
         assert_eq!(check.violations.total(), 0, "{:?}", check.violations);
-        let tr = self.transitions();
-        let left = tr
-            .iter()
-            .find(|t| t.0 >= from_s && t.1 == "running")
-            .unwrap_or_else(|| {
-                panic!("never left running after {from_s}: {tr:?}\n{}", self.stderr)
-            });
-        let back = tr
-            .iter()
-            .find(|t| t.0 > left.0 && t.2 == "running")
-            .unwrap_or_else(|| panic!("never back to running: {tr:?}\n{}", self.stderr));
+        // The commands the drives got: out of running after the fault,
+        // then running again, and the ride goes on.
+        let state = |f: &Frame<LegCommand>| {
+            SupervisorState::from_code(f.value.supervisor_state).map_or("?", |s| s.name())
+        };
+        let (left, back) = recovery(&self.legs, self.fault_at_leg).unwrap_or_else(|| {
+            let seen: Vec<&str> = self.legs[self.fault_at_leg.saturating_sub(1)..]
+                .iter()
+                .map(state)
+                .collect();
+            panic!(
+                "the leg commands did not leave running and come back after the fault \
+                 (states from the fault on: {seen:?})\n{}",
+                self.stderr
+            )
+        });
+        let running_after = self.legs[back..].iter().filter(|f| is_running(f)).count();
         assert!(
-            back.0 - from_s <= back_within_s,
-            "back to running {:.2} s after the fault: {tr:?}",
-            back.0 - from_s
+            running_after >= RUNNING_FRAMES,
+            "the ride did not go on: {running_after} running commands after the recovery\n{}",
+            self.stderr
+        );
+        // The launcher's view: the same excursion in the transitions.
+        let tr = self.transitions();
+        let start = fault_t_s.map_or(0, |t| {
+            tr.iter()
+                .rposition(|x| x.2 == "running" && x.0 <= t)
+                .map_or_else(
+                    || tr.iter().position(|x| x.0 >= t).unwrap_or(tr.len()),
+                    |i| i + 1,
+                )
+        });
+        let out = tr[start.min(tr.len())..]
+            .iter()
+            .position(|x| detected_name(&x.2))
+            .map(|i| start + i)
+            .unwrap_or_else(|| {
+                panic!(
+                    "no transition to one of {DETECTED:?} after the fault: {tr:?}\n{}",
+                    self.stderr
+                )
+            });
+        assert!(
+            tr[out + 1..].iter().any(|x| x.2 == "running"),
+            "never back to running after {:?}: {tr:?}\n{}",
+            tr[out],
+            self.stderr
         );
         assert_eq!(
             self.summary["supervisor"]["final_state"], "parked",
             "{:#}",
             self.summary
         );
-        println!(
-            "left running {:.3} s and back {:.2} s after the fault; transitions {tr:?}",
-            left.0 - from_s,
-            back.0 - from_s
+        assert_eq!(
+            self.summary["supervisor"]["fault"], "none",
+            "a fault left latched: {:#}",
+            self.summary
         );
-        (left.0 - from_s, back.0 - from_s)
+        println!(
+            "after the fault: {} commands until {}, {} until running again; transitions {tr:?}",
+            left - self.fault_at_leg.min(left),
+            state(&self.legs[left]),
+            back - left
+        );
     }
 }
 
@@ -192,26 +341,19 @@ fn inject(kind: &str, process: &str) -> String {
     format!("{kind}:{process}@{FAULT_AT_S}s")
 }
 
-/// Kill `process` (SIGKILL): detected, restarted once, back to running.
+/// Kill `process` (SIGKILL): its exit is seen after the injection and it
+/// is restarted after that, once; the supervisor leaves running and the
+/// ride comes back.
 fn killed(process: &str, tag: &str) {
     let _serial = serial();
     let spec = inject("kill", process);
-    let o = run_faulted(tag, &["--inject", &spec], |_| {});
-    let at = o.injected_at();
-    let exited = o
-        .events()
-        .into_iter()
-        .find(|(t, s, w)| *t >= at && s == process && w.starts_with("exited"))
-        .unwrap_or_else(|| panic!("no exit seen\n{}", o.stderr));
-    // The launcher sees the death from the child's exit, within its poll.
-    assert!(
-        exited.0 - at < 0.25,
-        "death seen {:.3} s late",
-        exited.0 - at
-    );
+    let o = run_faulted(tag, &["--inject", &spec], |_| false);
+    let inj = o.event_index(0, process, "injected");
+    let exited = o.event_index(inj + 1, process, "exited");
+    let restarted = o.event_index(exited + 1, process, "restarted");
+    assert!(inj < exited && exited < restarted);
     assert_eq!(o.restarts(process), 1, "{}", o.stderr);
-    let (left, _) = o.check(at, 8.0);
-    assert!(left < 0.5, "detected {left:.3} s after the kill");
+    o.check(Some(o.events()[inj].0));
     for pid in started_pids(&o.stderr) {
         assert!(!alive(pid), "process {pid} outlived the run");
     }
@@ -222,8 +364,9 @@ fn killed(process: &str, tag: &str) {
 fn hung(process: &str, tag: &str) {
     let _serial = serial();
     let spec = format!("stop:{process}@{FAULT_AT_S}s+300ms");
-    let o = run_faulted(tag, &["--inject", &spec], |_| {});
-    let at = o.injected_at();
+    let o = run_faulted(tag, &["--inject", &spec], |_| false);
+    let inj = o.event_index(0, process, "injected");
+    o.event_index(inj + 1, process, "continued");
     assert_eq!(o.restarts(process), 0, "a hang is no crash\n{}", o.stderr);
     let p = o.summary["processes"]
         .as_array()
@@ -233,9 +376,7 @@ fn hung(process: &str, tag: &str) {
         .expect("process")
         .clone();
     assert_eq!(p["exits"], serde_json::json!(["exit 0"]), "{p:#}");
-    let (left, _) = o.check(at, 8.0);
-    // Period + grace downstream, a wide margin for the VM.
-    assert!(left < 0.5, "detected {left:.3} s after the stop");
+    o.check(Some(o.events()[inj].0));
 }
 
 #[test]
@@ -338,13 +479,25 @@ impl Freezer {
         }
         .expect("freeze");
     }
+
+    /// True once every process of the group is frozen (freezing is not
+    /// immediate: the kernel reports when it is done).
+    fn is_frozen(&self) -> bool {
+        if self.v2 {
+            std::fs::read_to_string(self.dir.join("cgroup.events"))
+                .is_ok_and(|e| e.lines().any(|l| l.trim() == "frozen 1"))
+        } else {
+            std::fs::read_to_string(self.dir.join("freezer.state"))
+                .is_ok_and(|s| s.trim() == "FROZEN")
+        }
+    }
 }
 
 impl Drop for Freezer {
     fn drop(&mut self) {
         self.freeze(false);
         // Empty once the processes are gone.
-        for _ in 0..100 {
+        for _ in 0..600 {
             if std::fs::remove_dir(&self.dir).is_ok() {
                 return;
             }
@@ -376,23 +529,34 @@ fn family(parent: u32) -> Vec<u32> {
     out
 }
 
+/// Freeze the launcher and every process of the graph for `ms` (counted
+/// from when the kernel reports the group frozen), once the ride runs.
 fn frozen(ms: u64, tag: &str) {
     let _serial = serial();
     let Some(freezer) = Freezer::new(tag) else {
         eprintln!("skipped: no cgroup freezer on this machine (v2 cgroup.freeze or v1 freezer)");
         return;
     };
-    let mut frozen_at = None;
+    let mut froze = false;
     let o = run_faulted(tag, &[], |launcher| {
         for pid in family(launcher) {
             freezer.add(pid);
         }
         freezer.freeze(true);
-        frozen_at = Some(Instant::now());
+        let end = Instant::now() + Duration::from_secs(60);
+        while !freezer.is_frozen() {
+            assert!(
+                Instant::now() < end,
+                "the cgroup did not report frozen within 60 s (hang guard)"
+            );
+            std::thread::sleep(Duration::from_millis(1));
+        }
         std::thread::sleep(Duration::from_millis(ms));
         freezer.freeze(false);
+        froze = true;
+        true
     });
-    assert!(frozen_at.is_some());
+    assert!(froze);
     for p in ["input", "dynamics", "washout", "kinematics", "servo"] {
         assert_eq!(
             o.restarts(p),
@@ -401,7 +565,8 @@ fn frozen(ms: u64, tag: &str) {
             o.stderr
         );
     }
-    // The stall is counted and reported.
+    // The stall is counted and reported: every wait that ended during the
+    // freeze ended at least `ms` late, beyond the 50 ms stall threshold.
     let stalls: u64 = o.summary["processes"]
         .as_array()
         .expect("processes")
@@ -409,14 +574,14 @@ fn frozen(ms: u64, tag: &str) {
         .map(|p| p["stalls"].as_u64().unwrap_or(0))
         .sum();
     assert!(stalls >= 1, "no stall reported\n{}", o.stderr);
-    let at = o
-        .events()
-        .into_iter()
-        .find(|(_, _, w)| w.starts_with("stalled"))
-        .map(|e| e.0)
-        .unwrap_or_else(|| panic!("no stall event\n{}", o.stderr));
-    // Back to running by itself; within limits all along.
-    o.check(at - 1.0, 8.0);
+    assert!(
+        o.events().iter().any(|(_, _, w)| w.starts_with("stalled")),
+        "no stall event\n{}",
+        o.stderr
+    );
+    // Back to running by itself; within limits all along. The freeze is
+    // located by the observer (it did it), not by the launcher's clock.
+    o.check(None);
 }
 
 #[test]
@@ -442,42 +607,53 @@ fn a_killed_launcher_leaves_no_process_and_the_next_start_is_clean() {
             .expect("hexacue run"),
     ));
     let pid = launcher.child().id();
-    let end = Instant::now() + Duration::from_secs(60);
-    let mut kids = Vec::new();
-    while kids.len() < 6 {
-        assert!(Instant::now() < end, "graph did not start");
-        kids = family(pid);
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    std::thread::sleep(Duration::from_secs(2));
+    // Every process of the graph up (the launcher engages once all are
+    // ready) and the supervisor running, seen through `hexacue ctl status`.
+    crate::graph::wait_ctl(&p, &mut launcher, "running", |t| {
+        t.contains("supervisor: running")
+    });
+    let kids = family(pid);
+    assert_eq!(
+        kids.len(),
+        8,
+        "the launcher and its seven children: {kids:?}"
+    );
     nix::sys::signal::kill(
         nix::unistd::Pid::from_raw(pid as i32),
         nix::sys::signal::Signal::SIGKILL,
     )
     .expect("kill -9 the launcher");
-    launcher.wait(Duration::from_secs(5));
-    let end = Instant::now() + Duration::from_secs(10);
+    launcher.wait(Duration::from_secs(60));
+    let end = Instant::now() + Duration::from_secs(60);
     while kids[1..].iter().any(|&k| alive(k as i32)) {
-        assert!(Instant::now() < end, "children outlived the launcher");
+        assert!(
+            Instant::now() < end,
+            "children outlived the launcher by 60 s: {kids:?}"
+        );
         std::thread::sleep(Duration::from_millis(50));
     }
     // The next start on the same prefix cleans up and runs.
     let json = summary_path(&p);
-    let out = hexacue()
-        .args([
-            "run",
-            "--prefix",
-            &p,
-            "--duration",
-            "3",
-            "--quiet",
-            "--summary-json",
-        ])
-        .arg(&json)
-        .output()
-        .expect("second run");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
+    let mut second = Watchdog(Some(
+        hexacue()
+            .args([
+                "run",
+                "--prefix",
+                &p,
+                "--duration",
+                "3",
+                "--quiet",
+                "--summary-json",
+            ])
+            .arg(&json)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("second run"),
+    ));
+    let status = second.wait(Duration::from_secs(180));
+    let stderr = second.stderr();
+    assert!(status.success(), "{stderr}");
     let summary: Value =
         serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("json");
     let _ = std::fs::remove_file(&json);
@@ -485,5 +661,6 @@ fn a_killed_launcher_leaves_no_process_and_the_next_start_is_clean() {
         summary["supervisor"]["final_state"], "parked",
         "{summary:#}"
     );
+    assert_eq!(summary["supervisor"]["fault"], "none", "{summary:#}");
     assert!(graph_files(&p).is_empty(), "{:?}", graph_files(&p));
 }

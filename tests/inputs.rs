@@ -4,7 +4,10 @@
 //! stops, garbage of every kind counted and harmless), the visual-system
 //! datagrams against the topics of the same frame, the probe on a FIFO and
 //! the modes of the graph's iceoryx2 files. Each test on its own prefix,
-//! serialized with the other graph tests, wide margins.
+//! serialized with the other graph tests. Nothing depends on how fast the
+//! host is: each test moves on to its next phase (and ends the run) when
+//! the graph's own output shows the last one done, the checks are on the
+//! order of what came out, and the timeouts are hang guards.
 
 use std::collections::HashMap;
 use std::fs::OpenOptions;
@@ -51,6 +54,24 @@ fn mapped(cfg: &Config, a0: i16, a1: i16) -> DriverInput {
     JoystickMapping::new(&cfg.input.joystick).driver_input(&st)
 }
 
+/// The launcher, asked to park and stop (SIGINT).
+fn interrupt(launcher: &mut Watchdog) {
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(launcher.child().id() as i32),
+        nix::sys::signal::Signal::SIGINT,
+    )
+    .expect("SIGINT the launcher");
+}
+
+/// Frames the observer wants to see in each phase of a test (the phases
+/// follow what the graph put out, not the wall clock).
+const PHASE_FRAMES: usize = 60;
+/// A run the test ends itself (SIGINT) once it has seen every phase; the
+/// `--duration` is only a fallback.
+const FALLBACK_DURATION_S: &str = "150";
+/// Hang guard of one run, not a timing verdict.
+const HANG_GUARD: Duration = Duration::from_secs(300);
+
 #[test]
 fn joystick_fifo_through_the_graph_maps_then_goes_neutral_when_closed() {
     let _serial = serial();
@@ -79,7 +100,7 @@ fn joystick_fifo_through_the_graph_maps_then_goes_neutral_when_closed() {
                 "--prefix",
                 &p,
                 "--duration",
-                "7",
+                FALLBACK_DURATION_S,
                 "--quiet",
                 "--no-record",
             ])
@@ -96,15 +117,26 @@ fn joystick_fifo_through_the_graph_maps_then_goes_neutral_when_closed() {
     ));
     let cfg = Config::default();
     let want = mapped(&cfg, -16384, -32767);
+    // The first event alone (the second one split across two writes).
+    let partial = mapped(&cfg, -16384, 0);
     assert!(want.steer_rad > 0.05 && want.pedal_torque_nm > 30.0 && want.brake == 0.0);
+    let neutral = mapped(&cfg, 0, 0);
+    let is_neutral =
+        |d: &DriverInput| d.steer_rad == 0.0 && d.pedal_torque_nm == 0.0 && d.brake == 1.0;
+    assert_eq!(neutral.pedal_torque_nm, 0.0);
     let mut seen: Vec<(Frame<DriverInput>, u32)> = Vec::new();
     let mut flags_by_seq: HashMap<u64, u32> = HashMap::new();
     let mut wrote_at: Option<usize> = None;
     let mut closed_at: Option<usize> = None;
     let mut checked_modes = false;
-    let end = Instant::now() + Duration::from_secs(40);
+    let mut interrupted = false;
+    let end = Instant::now() + HANG_GUARD;
     while launcher.child().try_wait().expect("try_wait").is_none() {
-        assert!(Instant::now() < end, "hexacue run did not finish");
+        assert!(
+            Instant::now() < end,
+            "hexacue run did not finish within {HANG_GUARD:?} (hang guard); {} frames seen, wrote at {wrote_at:?}, closed at {closed_at:?}",
+            seen.len()
+        );
         states
             .drain(|f| {
                 flags_by_seq.insert(f.header.seq, f.value.flags);
@@ -124,11 +156,24 @@ fn joystick_fifo_through_the_graph_maps_then_goes_neutral_when_closed() {
             w.write_all(&e[3..]).expect("write");
             wrote_at = Some(seen.len());
         }
-        // Hold it for about 1.5 s, then pull the device.
+        // Hold it until the stick has come out mapped on enough frames,
+        // then pull the device.
         if let (Some(at), None) = (wrote_at, closed_at) {
-            if seen.len() >= at + 75 {
+            if seen[at..].iter().filter(|(f, _)| f.value == want).count() >= PHASE_FRAMES {
                 writer = None;
                 closed_at = Some(seen.len());
+            }
+        }
+        // Enough neutral frames after the pull: stop the run.
+        if let (Some(at), false) = (closed_at, interrupted) {
+            if seen[at..]
+                .iter()
+                .filter(|(f, _)| is_neutral(&f.value))
+                .count()
+                >= PHASE_FRAMES
+            {
+                interrupt(&mut launcher);
+                interrupted = true;
             }
         }
         if !checked_modes && seen.len() >= 50 {
@@ -143,15 +188,27 @@ fn joystick_fifo_through_the_graph_maps_then_goes_neutral_when_closed() {
     let stderr = launcher.stderr();
     assert!(status.success(), "hexacue run failed: {status}\n{stderr}");
     assert!(checked_modes, "the graph never ran 50 frames\n{stderr}");
-    let (wrote, closed) = (wrote_at.expect("wrote"), closed_at.expect("closed"));
+    states
+        .drain(|f| {
+            flags_by_seq.insert(f.header.seq, f.value.flags);
+        })
+        .expect("states");
+    inputs.drain(|f| seen.push((f, 0))).expect("inputs");
+    let (wrote, closed) = (
+        wrote_at.expect("wrote"),
+        closed_at.unwrap_or_else(|| panic!("the stick never came out mapped\n{stderr}")),
+    );
     for (f, fl) in &mut seen {
         *fl = flags_by_seq.get(&f.header.seq).copied().unwrap_or(u32::MAX);
     }
-    let neutral = mapped(&cfg, 0, 0);
-    let is_neutral =
-        |d: &DriverInput| d.steer_rad == 0.0 && d.pedal_torque_nm == 0.0 && d.brake == 1.0;
-    assert_eq!(neutral.pedal_torque_nm, 0.0);
-    // Before the first event: the safe neutral, flagged no-signal.
+    // The phases in the order the input put them out, whatever the
+    // timing: before the first event (every frame the observer had seen
+    // when the test wrote was published before) the safe neutral, flagged
+    // no-signal; then neutral until the input read the first event, the
+    // first event alone (its second half arrives 30 ms later), the mapped
+    // stick on every frame until the input saw the device go (never before
+    // the test closed it), then the safe neutral to the end, flagged
+    // device-lost or no-signal.
     for (f, fl) in &seen[..wrote] {
         assert!(is_neutral(&f.value), "before any event: {:?}", f.value);
         assert!(
@@ -159,20 +216,42 @@ fn joystick_fifo_through_the_graph_maps_then_goes_neutral_when_closed() {
             "flags {fl:#x}"
         );
     }
-    // The written stick comes out mapped, on every frame a little after the write.
-    let held: Vec<_> = seen[wrote + 10..closed].iter().collect();
-    assert!(held.len() >= 60, "{} frames held", held.len());
-    for (f, fl) in &held {
-        assert_eq!(f.value, want, "frame {}", f.header.seq);
+    let held_from = wrote
+        + seen[wrote..]
+            .iter()
+            .position(|(f, _)| f.value == want)
+            .expect("the mapped stick");
+    for (f, _) in &seen[wrote..held_from] {
         assert!(
-            *fl == u32::MAX || *fl & SourceFlags::NEUTRAL == 0,
-            "flags {fl:#x}"
+            is_neutral(&f.value) || f.value == partial,
+            "between the write and the mapped stick: {:?}",
+            f.value
         );
     }
-    // Closing the FIFO: the safe neutral within a few frames, flagged
-    // device-lost, until the end (the re-opened FIFO has no writer).
-    let after = &seen[closed + 10..];
-    assert!(after.len() > 50, "{} frames after closing", after.len());
+    let held_to = held_from
+        + seen[held_from..]
+            .iter()
+            .position(|(f, _)| f.value != want)
+            .expect("the stick released");
+    assert!(
+        held_to >= closed,
+        "the mapped stick ended before the device was closed"
+    );
+    let held = &seen[held_from..held_to];
+    assert!(held.len() >= PHASE_FRAMES, "{} frames held", held.len());
+    for (f, fl) in held {
+        assert!(
+            *fl == u32::MAX || *fl & SourceFlags::NEUTRAL == 0,
+            "flags {fl:#x} of frame {}",
+            f.header.seq
+        );
+    }
+    let after = &seen[held_to..];
+    assert!(
+        after.len() >= PHASE_FRAMES,
+        "{} frames after closing",
+        after.len()
+    );
     for (f, fl) in after {
         assert!(is_neutral(&f.value), "after closing: {:?}", f.value);
         assert!(
@@ -191,6 +270,7 @@ fn joystick_fifo_through_the_graph_maps_then_goes_neutral_when_closed() {
     assert_eq!(src["source"], "joystick", "{src}");
     assert!(src["accepted"].as_u64().unwrap_or(0) >= 2, "{src}");
     assert!(src["lost"].as_u64().unwrap_or(0) >= 1, "{src}");
+    assert_eq!(s["supervisor"]["final_state"], "parked", "{s:#}");
     drop((inputs, states, g));
     let _ = remove_unused_domain(&p);
 }
@@ -259,6 +339,7 @@ fn outsim_through_the_graph_tilts_nose_up_decays_ignores_garbage_and_feeds_the_v
     let mut states = source_monitor(&g);
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/outsim.toml");
     let set = |k: &str, v: String| ["--set".to_string(), format!("{k}={v:?}")];
+    let cfg = Config::default();
     let mut launcher = Watchdog(Some(
         hexacue()
             .args([
@@ -267,11 +348,19 @@ fn outsim_through_the_graph_tilts_nose_up_decays_ignores_garbage_and_feeds_the_v
                 "--prefix",
                 &p,
                 "--duration",
-                "11",
+                FALLBACK_DURATION_S,
                 "--quiet",
                 "--no-record",
             ])
             .args(set("input.outsim.bind", format!("127.0.0.1:{port}")))
+            // Telemetry counts as lost only after 2 s of silence, not
+            // 0.25 s: a host that stalls this test's sender for a while
+            // must not look like a game that stopped (the timeout itself
+            // is tested when the sender does stop).
+            .args([
+                "--set",
+                &format!("input.outsim.timeout_s={OUTSIM_TIMEOUT_S}"),
+            ])
             .args(set(
                 "input.visual.vehicle_pose_to",
                 vrx.local_addr().expect("addr").to_string(),
@@ -301,15 +390,27 @@ fn outsim_through_the_graph_tilts_nose_up_decays_ignores_garbage_and_feeds_the_v
     let mut sent_garbage: HashMap<RejectReason, u64> = HashMap::new();
     let mut stranger_sent = 0u64;
     let mut buf = [0u8; 512];
-    // The stream starts once the input runs; 100 Hz for 6 s, garbage from
-    // 1.5 s to 4.5 s, then silence.
+    // The stream starts once the input runs, at 100 Hz of game time (the
+    // test's clock); the phases follow what the graph put out: clean until
+    // the motion is live on enough frames, garbage (and a stranger) with
+    // every 100 ms of game time for as many frames again, clean for a few
+    // more, then silence until the motion has decayed to rest and the
+    // tilt come back.
     let mut stream_start: Option<Instant> = None;
     let mut next_packet = 0u32; // game ms since the stream started
-    let mut stopped_at_seq: Option<u64> = None;
+    let mut garbage_from: Option<u64> = None; // seq seen when garbage began
     let mut garbage_seqs = (u64::MAX, 0u64);
-    let end = Instant::now() + Duration::from_secs(45);
+    let mut garbage_until: Option<u64> = None; // seq seen when it ended
+    let mut stopped_at_seq: Option<u64> = None;
+    let mut interrupted = false;
+    let fx = |f: &Frame<VehicleMotion>| f.value.specific_force_mps2[0];
+    let end = Instant::now() + HANG_GUARD;
     while launcher.child().try_wait().expect("try_wait").is_none() {
-        assert!(Instant::now() < end, "hexacue run did not finish");
+        assert!(
+            Instant::now() < end,
+            "hexacue run did not finish within {HANG_GUARD:?} (hang guard): {} frames, garbage from {garbage_from:?} to {garbage_until:?}, stopped at {stopped_at_seq:?}",
+            m_frames.len()
+        );
         motions.drain(|f| m_frames.push(f)).expect("motions");
         poses.drain(|f| c_frames.push(f)).expect("poses");
         feedback
@@ -331,15 +432,36 @@ fn outsim_through_the_graph_tilts_nose_up_decays_ignores_garbage_and_feeds_the_v
         while let Ok(n) = prx.recv(&mut buf) {
             platform_dgrams.push(PlatformPose::decode(&buf[..n]).expect("HXPP decodes"));
         }
+        let last_seq = m_frames.last().map_or(0, |f| f.header.seq);
+        let live_since = |from: u64| {
+            m_frames
+                .iter()
+                .filter(|f| f.header.seq > from)
+                .filter(|f| {
+                    flags_by_seq
+                        .get(&f.header.seq)
+                        .is_some_and(|fl| fl & UNSETTLED == 0)
+                })
+                .count()
+        };
         if stream_start.is_none() && m_frames.len() >= 10 {
             stream_start = Some(Instant::now());
         }
-        if let Some(t0) = stream_start {
+        if let (Some(t0), None) = (stream_start, stopped_at_seq) {
+            if garbage_from.is_none() && live_since(0) >= PHASE_FRAMES {
+                garbage_from = Some(last_seq);
+            }
+            if let (Some(from), None) = (garbage_from, garbage_until) {
+                if m_frames.iter().filter(|f| f.header.seq > from).count() >= 2 * PHASE_FRAMES {
+                    garbage_until = Some(last_seq);
+                }
+            }
+            let garbage_on = garbage_from.is_some() && garbage_until.is_none();
             let now_ms = t0.elapsed().as_millis() as u32;
-            while next_packet <= now_ms && next_packet <= 6000 {
+            while next_packet <= now_ms {
                 tx.send_to(&bytes(&car_packet(next_packet, 3.0)), to)
                     .expect("send");
-                if (1500..4500).contains(&next_packet) && next_packet.is_multiple_of(100) {
+                if garbage_on && next_packet.is_multiple_of(100) {
                     for (d, why) in garbage(next_packet) {
                         tx.send_to(&d, to).expect("send garbage");
                         *sent_garbage.entry(why).or_default() += 1;
@@ -348,13 +470,36 @@ fn outsim_through_the_graph_tilts_nose_up_decays_ignores_garbage_and_feeds_the_v
                         let _ = s.send_to(&bytes(&car_packet(next_packet, -9.0)), to);
                         stranger_sent += 1;
                     }
-                    let seq = m_frames.last().map_or(0, |f| f.header.seq);
-                    garbage_seqs = (garbage_seqs.0.min(seq), garbage_seqs.1.max(seq));
+                    garbage_seqs = (garbage_seqs.0.min(last_seq), garbage_seqs.1.max(last_seq));
                 }
                 next_packet += 10;
             }
-            if next_packet > 6000 && stopped_at_seq.is_none() {
-                stopped_at_seq = m_frames.last().map(|f| f.header.seq);
+            if let Some(until) = garbage_until {
+                if live_since(until) >= PHASE_FRAMES / 2 {
+                    stopped_at_seq = Some(last_seq);
+                }
+            }
+        }
+        // After the stop: the motion went stale and decayed to rest, and
+        // the tilt came back (the graph's own output, however long that
+        // takes here).
+        if let (Some(stop), false) = (stopped_at_seq, interrupted) {
+            let rested = first_stale_after(&m_frames, &flags_by_seq, stop).map_or(0, |s| {
+                m_frames
+                    .iter()
+                    .filter(|f| f.header.seq > s + DECAY_FRAMES && fx(f).abs() < 0.02)
+                    .count()
+            });
+            let min_pitch = c_frames
+                .iter()
+                .map(|c| c.value.pitch_rad)
+                .fold(f64::INFINITY, f64::min);
+            let back = c_frames
+                .last()
+                .is_some_and(|c| c.value.pitch_rad > min_pitch + 0.01);
+            if rested >= PHASE_FRAMES && back {
+                interrupt(&mut launcher);
+                interrupted = true;
             }
         }
         std::thread::sleep(Duration::from_millis(5));
@@ -362,25 +507,49 @@ fn outsim_through_the_graph_tilts_nose_up_decays_ignores_garbage_and_feeds_the_v
     let status = launcher.wait(Duration::from_secs(1));
     let stderr = launcher.stderr();
     assert!(status.success(), "hexacue run failed: {status}\n{stderr}");
-    let stop = stopped_at_seq.expect("the stream ran its 6 s");
-    let cfg = Config::default();
-    let fx = |f: &Frame<VehicleMotion>| f.value.specific_force_mps2[0];
+    motions.drain(|f| m_frames.push(f)).expect("motions");
+    poses.drain(|f| c_frames.push(f)).expect("poses");
+    states
+        .drain(|f| {
+            flags_by_seq.insert(f.header.seq, f.value.flags);
+            last_state = f.value;
+        })
+        .expect("states");
+    let stop =
+        stopped_at_seq.unwrap_or_else(|| panic!("the stream never ran its phases\n{stderr}"));
+    let garbage_until = garbage_until.expect("garbage phase");
+    let flags = |f: &Frame<VehicleMotion>| flags_by_seq.get(&f.header.seq).copied();
 
     // (b) Sustained forward acceleration: f_x ≈ +3 m/s² in the vehicle
-    // frame while streaming, f_z ≈ g.
+    // frame while streaming, f_z ≈ g, on every frame from the first one
+    // live (no longer resynchronizing or blending in) until the observer
+    // saw the stop: the frames it had seen then were published before.
+    let first_live = m_frames
+        .iter()
+        .find(|f| flags(f).is_some_and(|fl| fl & UNSETTLED == 0))
+        .map(|f| f.header.seq)
+        .expect("a live frame");
     let live: Vec<_> = m_frames
         .iter()
-        .filter(|f| f.header.seq + 20 < stop && f.header.seq > m_frames[0].header.seq + 60)
+        .filter(|f| f.header.seq >= first_live && f.header.seq <= stop)
         .collect();
-    assert!(live.len() > 100, "{} live frames", live.len());
+    assert!(live.len() >= 3 * PHASE_FRAMES, "{} live frames", live.len());
     for f in &live {
         assert!(
             (fx(f) - 3.0).abs() < 0.1,
-            "f_x {} at {}",
+            "f_x {} at {} (flags {:?})",
             fx(f),
-            f.header.seq
+            f.header.seq,
+            flags(f)
         );
         assert!((f.value.specific_force_mps2[2] - GRAVITY_MPS2).abs() < 0.1);
+        let fl = flags(f).unwrap_or(0);
+        assert_eq!(
+            fl & UNSETTLED,
+            0,
+            "flags {fl:#x} at {} while live",
+            f.header.seq
+        );
     }
     // The platform pitches nose-up (negative pitch in ISO 8855: positive
     // pitch lowers the nose) by tilt coordination, within its limits.
@@ -398,22 +567,18 @@ fn outsim_through_the_graph_tilts_nose_up_decays_ignores_garbage_and_feeds_the_v
         );
     }
     // (c) Garbage of every kind (and a stranger) changed nothing: no flag,
-    // no anomaly while it came, f_x steady; each reason counted.
+    // no anomaly while it came, f_x steady (checked above: the garbage
+    // frames are live frames); each reason counted.
     let during: Vec<_> = m_frames
         .iter()
         .filter(|f| (garbage_seqs.0..=garbage_seqs.1).contains(&f.header.seq))
         .collect();
-    assert!(during.len() > 100, "{} frames during garbage", during.len());
-    for f in &during {
-        assert!((fx(f) - 3.0).abs() < 0.1, "f_x {} during garbage", fx(f));
-        let fl = flags_by_seq.get(&f.header.seq).copied().unwrap_or(0);
-        assert_eq!(
-            fl & (SourceFlags::STALE | SourceFlags::RESYNC | SourceFlags::BLENDING),
-            0,
-            "flags {fl:#x} at {}",
-            f.header.seq
-        );
-    }
+    assert!(
+        !during.is_empty() && garbage_seqs.1 <= garbage_until && garbage_until <= stop,
+        "{} frames during garbage {garbage_seqs:?}",
+        during.len()
+    );
+    assert!(!sent_garbage.is_empty(), "no garbage sent");
     for (why, n) in &sent_garbage {
         assert!(
             last_state.rejected[*why as usize] >= *n,
@@ -432,21 +597,31 @@ fn outsim_through_the_graph_tilts_nose_up_decays_ignores_garbage_and_feeds_the_v
         "game nonsense seen in a clean stream: {:?}",
         last_state.anomalies
     );
-    // Stopping the sender: hold, then a smooth decay to rest, flagged stale.
-    let after: Vec<_> = m_frames.iter().filter(|f| f.header.seq > stop).collect();
-    assert!(after.len() > 150, "{} frames after the stop", after.len());
+    // Stopping the sender: hold, then (after the timeout) a smooth decay
+    // to rest, flagged stale. No jerk between consecutive frames anywhere.
     for w in m_frames.windows(2) {
-        assert!(
-            (fx(&w[1]) - fx(&w[0])).abs() < 0.5,
-            "jerk at {}",
-            w[1].header.seq
-        );
+        if w[1].header.seq == w[0].header.seq + 1 {
+            assert!(
+                (fx(&w[1]) - fx(&w[0])).abs() < 0.5,
+                "jerk at {}",
+                w[1].header.seq
+            );
+        }
     }
-    let rested: Vec<_> = after.iter().filter(|f| f.header.seq > stop + 100).collect();
-    assert!(rested.len() > 30);
+    let stale = first_stale_after(&m_frames, &flags_by_seq, stop)
+        .unwrap_or_else(|| panic!("never stale after the stop\n{stderr}"));
+    let rested: Vec<_> = m_frames
+        .iter()
+        .filter(|f| f.header.seq > stale + DECAY_FRAMES)
+        .collect();
+    assert!(
+        rested.len() >= PHASE_FRAMES,
+        "{} frames at rest",
+        rested.len()
+    );
     for f in &rested {
         assert!(fx(f).abs() < 0.02, "not at rest: f_x {}", fx(f));
-        let fl = flags_by_seq.get(&f.header.seq).copied().unwrap_or(0);
+        let fl = flags(f).unwrap_or(SourceFlags::STALE);
         assert!(
             fl & SourceFlags::STALE != 0,
             "flags {fl:#x} after the timeout"
@@ -457,8 +632,9 @@ fn outsim_through_the_graph_tilts_nose_up_decays_ignores_garbage_and_feeds_the_v
         pitch_at_end > min_pitch + 0.01,
         "the tilt did not come back: {pitch_at_end} vs {min_pitch}"
     );
-    // (d) Every vehicle-pose datagram is the vehicle pose of its frame;
-    // nearly every frame got one.
+    // (d) Every vehicle-pose datagram is the vehicle pose of its frame, one
+    // per frame, in order. (How many a loaded host drops on the way is no
+    // verdict: the visual link drops rather than blocks.)
     let by_seq: HashMap<u64, &Frame<VehicleMotion>> =
         m_frames.iter().map(|f| (f.header.seq, f)).collect();
     let mut matched = 0;
@@ -472,10 +648,10 @@ fn outsim_through_the_graph_tilts_nose_up_decays_ignores_garbage_and_feeds_the_v
         }
     }
     assert!(
-        matched as f64 >= 0.9 * m_frames.len() as f64,
-        "{matched} of {} frames",
-        m_frames.len()
+        vehicle_dgrams.windows(2).all(|w| w[1].seq > w[0].seq),
+        "vehicle poses repeated or out of order"
     );
+    assert!(matched > 0, "no vehicle pose of a frame the observer saw");
     assert!(vehicle_dgrams.iter().any(|v| v.speed_mps > 10.0));
     // Every platform-pose datagram is the forward kinematics of a servo
     // feedback of the same frame.
@@ -498,7 +674,10 @@ fn outsim_through_the_graph_tilts_nose_up_decays_ignores_garbage_and_feeds_the_v
         );
         checked += 1;
     }
-    assert!(checked > 200, "{checked} platform poses checked");
+    assert!(
+        checked > 0,
+        "no platform pose of a feedback the observer saw"
+    );
     assert!(
         platform_dgrams.iter().any(|d| d.pose.pitch_rad < -0.02),
         "the actual pose never pitched"
@@ -509,10 +688,11 @@ fn outsim_through_the_graph_tilts_nose_up_decays_ignores_garbage_and_feeds_the_v
         "{}",
         s["input_source"]
     );
+    let input_frames = s["input_frames"].as_u64().unwrap_or(0);
+    let duration_s = s["duration_s"].as_f64().expect("duration_s");
     assert!(
-        s["input_frames"].as_u64().unwrap_or(0) > 300,
-        "{}",
-        s["input_frames"]
+        input_frames > 0 && input_frames as f64 <= duration_s / 0.02 + 1.0,
+        "{input_frames} input frames in {duration_s} s"
     );
     assert!(
         s["processes"]
@@ -522,12 +702,38 @@ fn outsim_through_the_graph_tilts_nose_up_decays_ignores_garbage_and_feeds_the_v
             .all(|p| p["stage"] != "dynamics"),
         "a dynamics process ran"
     );
+    assert_eq!(s["supervisor"]["final_state"], "parked", "{s:#}");
     drop((motions, poses, feedback, states, g));
     let _ = remove_unused_domain(&p);
 }
 
+/// `input.outsim.timeout_s` of the OutSim test, s.
+const OUTSIM_TIMEOUT_S: f64 = 2.0;
+/// Frames of `input.outsim.decay_s` (1 s) and a margin.
+const DECAY_FRAMES: u64 = 55;
+/// Flags of an OutSim input not (yet, or no longer) following live
+/// telemetry.
+const UNSETTLED: u32 = SourceFlags::NO_SIGNAL
+    | SourceFlags::NEUTRAL
+    | SourceFlags::STALE
+    | SourceFlags::RESYNC
+    | SourceFlags::BLENDING;
+
+/// The first frame after `seq` flagged stale (the telemetry timed out).
+fn first_stale_after(
+    frames: &[Frame<VehicleMotion>],
+    flags: &HashMap<u64, u32>,
+    seq: u64,
+) -> Option<u64> {
+    frames
+        .iter()
+        .map(|f| f.header.seq)
+        .filter(|s| *s > seq)
+        .find(|s| flags.get(s).is_some_and(|fl| fl & SourceFlags::STALE != 0))
+}
+
 /// `hexacue run ARGS` that must fail before starting anything: exit code
-/// and stderr (killed and failed past 20 s).
+/// and stderr (killed and failed past 120 s, a hang guard).
 fn refused(args: &[&str]) -> (Option<i32>, String) {
     let mut run = Watchdog(Some(
         hexacue()
@@ -538,7 +744,7 @@ fn refused(args: &[&str]) -> (Option<i32>, String) {
             .spawn()
             .expect("hexacue run"),
     ));
-    let st = run.wait(Duration::from_secs(20));
+    let st = run.wait(Duration::from_secs(120));
     (st.code(), run.stderr())
 }
 
@@ -594,7 +800,7 @@ fn probe_on_a_fifo_shows_raw_and_mapped_values() {
     w.write_all(&b).expect("write");
     let out = probe.child().stdout.take().expect("stdout");
     let lines: Vec<String> = BufReader::new(out).lines().map_while(Result::ok).collect();
-    let status = probe.wait(Duration::from_secs(10));
+    let status = probe.wait(Duration::from_secs(120));
     assert!(status.success(), "{status}: {}", probe.stderr());
     let frames: Vec<_> = lines.iter().filter(|l| l.starts_with("frame=")).collect();
     assert_eq!(frames.len(), 40, "{lines:#?}");

@@ -74,7 +74,8 @@ fn a_recording_exports_to_the_sim_columns_and_reports_every_plot() {
             .spawn()
             .expect("hexacue run"),
     ));
-    let st = launcher.wait(Duration::from_secs(60));
+    // A hang guard for a 4 s run, not a timing verdict.
+    let st = launcher.wait(Duration::from_secs(300));
     assert!(st.success(), "{}", launcher.stderr());
     let csv = d.path().join("csv");
     let o = hexacue()
@@ -99,7 +100,20 @@ fn a_recording_exports_to_the_sim_columns_and_reports_every_plot() {
         sim_header.lines().next(),
         "the same columns as hexacue sim --out"
     );
-    assert!(frames.lines().count() > 150, "frames of a 4 s run");
+    // One row per input frame of the recording, however many frames the
+    // host let the run publish.
+    let recording = hexacue_recorder::read::Recording::open(&run).expect("recording");
+    let seqs: std::collections::BTreeSet<u64> = recording
+        .messages("driver_input")
+        .iter()
+        .map(|m| m.header().seq)
+        .collect();
+    assert!(!seqs.is_empty(), "no input frame recorded");
+    assert_eq!(
+        frames.lines().count() - 1,
+        seqs.len(),
+        "frames.csv: one row per recorded input frame"
+    );
     assert!(std::fs::read_to_string(csv.join("status.csv"))
         .expect("status")
         .contains(",kinematics,"));

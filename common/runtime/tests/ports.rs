@@ -15,6 +15,9 @@ use hexacue_runtime::status::StatusReporter;
 use hexacue_runtime::time::monotonic_ns;
 
 const DEADLINE_NS: u64 = 25_000_000;
+/// How long a wait for something already sent may take before the test
+/// fails: a hang guard, not a timing verdict (it returns at once).
+const HANG_GUARD_NS: u64 = 30_000_000_000;
 
 fn prefix(tag: &str) -> String {
     format!("rt{}{}", std::process::id(), tag)
@@ -49,7 +52,7 @@ fn latest_wins_with_headers_and_gap_counting() {
                 .expect("send");
         }
         assert_eq!(
-            sub.wait(Some(1_000_000_000)).expect("wait"),
+            sub.wait(Some(HANG_GUARD_NS)).expect("wait"),
             Woken::Notified
         );
         let f = sub.take_latest().expect("rx").expect("a frame");
@@ -64,7 +67,7 @@ fn latest_wins_with_headers_and_gap_counting() {
         assert_eq!(sub.wait(Some(2_000_000)).expect("wait"), Woken::Timeout);
         publ.publish(9, origin, input(9.0)).expect("send");
         publ.publish(9, origin, input(9.0)).expect("send");
-        sub.wait(Some(1_000_000_000)).expect("wait");
+        sub.wait(Some(HANG_GUARD_NS)).expect("wait");
         let f = sub.take_latest().expect("rx").expect("a frame");
         assert_eq!(f.header.seq, 9);
         assert_eq!(sub.received(), 2);
@@ -123,7 +126,9 @@ fn status_history_reaches_a_late_subscriber_and_control_round_trips() {
             let g = Graph::join(&p2, "srv").expect("server node");
             let server = ControlServer::create(&g).expect("server");
             ready_tx.send(()).expect("signal ready");
-            let end = monotonic_ns() + 2_000_000_000;
+            // Serve until the one request came (a hang guard, not a
+            // timing verdict).
+            let end = monotonic_ns() + 2 * HANG_GUARD_NS;
             let mut served = 0;
             while served == 0 && monotonic_ns() < end {
                 served = server
@@ -140,7 +145,7 @@ fn status_history_reaches_a_late_subscriber_and_control_round_trips() {
         ready_rx.recv().expect("server up");
         let client = ControlClient::create(&g).expect("client");
         let r = client
-            .request(ControlCommand::Engage, Duration::from_secs(2))
+            .request(ControlCommand::Engage, Duration::from_nanos(HANG_GUARD_NS))
             .expect("answer");
         assert_eq!(r.accepted, 1);
         assert_eq!(r.state, SupervisorState::Engaging.code());
