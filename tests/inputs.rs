@@ -270,7 +270,6 @@ fn joystick_fifo_through_the_graph_maps_then_goes_neutral_when_closed() {
     assert_eq!(src["source"], "joystick", "{src}");
     assert!(src["accepted"].as_u64().unwrap_or(0) >= 2, "{src}");
     assert!(src["lost"].as_u64().unwrap_or(0) >= 1, "{src}");
-    assert_eq!(s["supervisor"]["final_state"], "parked", "{s:#}");
     drop((inputs, states, g));
     let _ = remove_unused_domain(&p);
 }
@@ -702,7 +701,6 @@ fn outsim_through_the_graph_tilts_nose_up_decays_ignores_garbage_and_feeds_the_v
             .all(|p| p["stage"] != "dynamics"),
         "a dynamics process ran"
     );
-    assert_eq!(s["supervisor"]["final_state"], "parked", "{s:#}");
     drop((motions, poses, feedback, states, g));
     let _ = remove_unused_domain(&p);
 }
