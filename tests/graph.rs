@@ -806,21 +806,56 @@ fn a_stage_whose_upstream_goes_silent_reports_misses_after_period_plus_grace_the
         let m = s.value.deadline_misses;
         assert!(m >= prev, "the miss count went down: {prev} → {m}");
         prev = m;
-        if sent_on_time {
-            let t = s.header.publish_time_ns;
-            assert!(
-                m <= silence_misses_at_most(t),
-                "{m} misses reported {} ms after the last frame (period + grace {} ms), every frame sent on time",
-                t.saturating_sub(last_sent) as f64 * 1e-6,
+    }
+    let ms = |t: u64| t.saturating_sub(last_sent) as f64 * 1e-6;
+    // The statuses from the one in which the stage had the last frame: the
+    // misses it counted while fed (`fed`), then those of the silence. The
+    // first of them carries `fed` plus at most the silence's bound at its
+    // time, so every later one at most that plus the bound at its own.
+    let after_last: Vec<&Frame<ProcessStatus>> = samples
+        .iter()
+        .filter(|s| s.value.frames_in == last.frames_in)
+        .collect();
+    let first = after_last[0];
+    let (t0, m0) = (first.header.publish_time_ns, first.value.deadline_misses);
+    for s in &after_last {
+        let (t, m) = (s.header.publish_time_ns, s.value.deadline_misses);
+        assert!(
+            m <= m0 + silence_misses_at_most(t),
+            "{m} misses reported {} ms after the last frame, {m0} at {} ms (period + grace {} ms): more than one a period",
+            ms(t),
+            ms(t0),
+            deadline_ns as f64 * 1e-6
+        );
+        // Before period + grace after the last frame, nothing new.
+        if t < last_sent + deadline_ns {
+            assert_eq!(
+                m,
+                m0,
+                "a miss reported {} ms after the last frame (period + grace {} ms)",
+                ms(t),
                 deadline_ns as f64 * 1e-6
             );
         }
     }
-    if !sent_on_time {
+    // With every frame sent on time the stage counted nothing while fed:
+    // every miss it reports is one of the silence.
+    if sent_on_time {
+        for s in &samples {
+            let (t, m) = (s.header.publish_time_ns, s.value.deadline_misses);
+            assert!(
+                m <= silence_misses_at_most(t),
+                "{m} misses reported {} ms after the last frame (period + grace {} ms), every frame sent on time",
+                ms(t),
+                deadline_ns as f64 * 1e-6
+            );
+        }
+    } else {
         println!(
             "this test sent a frame {} ms after the one before (more than period + grace): \
-             misses while fed are possible, the bound on early misses was not checked",
-            late_gap as f64 * 1e-6
+             misses while fed are possible ({m0} by the last frame's status, {} ms after it)",
+            late_gap as f64 * 1e-6,
+            ms(t0)
         );
     }
     let _ = nix::sys::signal::kill(
