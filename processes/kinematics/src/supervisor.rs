@@ -242,6 +242,8 @@ pub struct Supervisor {
     /// while we asked for it (so a timeout now is a new one).
     drives_ready_before: bool,
     hold_from: SupervisorState,
+    /// The last feedback seen showed every drive operation enabled.
+    feedback_enabled: bool,
     /// Where the platform is, from the feedback, is known.
     located: bool,
     /// The drive fault behind the latched fault, if any.
@@ -302,6 +304,7 @@ impl Supervisor {
             drives_enabled: false,
             drives_ready_before: false,
             hold_from: SupervisorState::Running,
+            feedback_enabled: false,
             located: false,
             axis_fault: None,
             interventions: 0,
@@ -449,6 +452,10 @@ impl Supervisor {
         }
         let enable = self.drives_expected();
         self.drives_enabled = enable;
+        if let Some(fb) = input.feedback {
+            self.feedback_enabled =
+                (0..6).all(|i| fb.statusword[i] & SW_OP_ENABLED_MASK == SW_OP_ENABLED);
+        }
         SupervisorOutput {
             legs_m: *self.filter.position(),
             velocity_mps: *self.filter.velocity(),
@@ -809,9 +816,12 @@ impl Supervisor {
         true
     }
 
+    /// The drives were asked to enable and the newest feedback (this
+    /// frame's, else the last one seen: a frame without a new feedback
+    /// sample must not stall a ramp) shows them all operation enabled.
     fn drives_ready(&self, fb: Option<&ServoFeedback>) -> bool {
         self.drives_enabled
-            && fb.is_some_and(|fb| {
+            && fb.map_or(self.feedback_enabled, |fb| {
                 (0..6).all(|i| fb.statusword[i] & SW_OP_ENABLED_MASK == SW_OP_ENABLED)
             })
     }

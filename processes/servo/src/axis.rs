@@ -153,7 +153,8 @@ impl ServoAxis {
                 } else {
                     (f64::NEG_INFINITY, f64::INFINITY)
                 },
-            ),
+            )
+            .accelerating_at_most(cfg.control.demand_acceleration_max_mps2),
             target_vel_mps: 0.0,
             target_iq_a: 0.0,
             limit_clamped: false,

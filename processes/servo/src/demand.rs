@@ -115,6 +115,10 @@ pub struct Demand {
     extrapolation_s: f64,
     /// Software position limits the extrapolation stops inside, m.
     limits_m: (f64, f64),
+    /// Velocity of the present segment, m/s (the raw demand's velocity
+    /// approaches it at no more than `accel_max_mps2`).
+    seg_vel_mps: f64,
+    accel_max_mps2: f64,
     /// Demand position (after smoothing), m.
     pub pos_m: f64,
     /// Demand velocity (after smoothing), m/s.
@@ -137,6 +141,8 @@ impl Demand {
             coast_decel_mps2,
             extrapolation_s: 0.0,
             limits_m: (f64::NEG_INFINITY, f64::INFINITY),
+            seg_vel_mps: 0.0,
+            accel_max_mps2: f64::INFINITY,
             pos_m,
             vel_mps: 0.0,
             speed_limited: false,
@@ -152,11 +158,26 @@ impl Demand {
         self
     }
 
+    /// Change the raw demand's velocity at no more than `accel_max_mps2`
+    /// (0 or less: no limit) when a segment starts at another velocity
+    /// than the last one's: a setpoint that comes late or early then costs
+    /// a bounded acceleration, and the position it lost is made up by the
+    /// next segments.
+    pub fn accelerating_at_most(mut self, accel_max_mps2: f64) -> Self {
+        self.accel_max_mps2 = if accel_max_mps2 > 0.0 {
+            accel_max_mps2
+        } else {
+            f64::INFINITY
+        };
+        self
+    }
+
     /// Hold at `pos_m` from now on (O(1), no allocation).
     pub fn hold(&mut self, pos_m: f64) {
         self.mode = Mode::Csp { target_m: pos_m };
         self.raw_pos_m = pos_m;
         self.raw_vel_mps = 0.0;
+        self.seg_vel_mps = 0.0;
         if let Some(f) = self.filter.as_mut() {
             f.reset(pos_m);
         }
@@ -173,7 +194,10 @@ impl Demand {
         }
         let v = (target_m - self.raw_pos_m) / period_s;
         self.speed_limited = v.abs() > vmax_mps;
-        self.raw_vel_mps = v.clamp(-vmax_mps, vmax_mps);
+        self.seg_vel_mps = v.clamp(-vmax_mps, vmax_mps);
+        if self.accel_max_mps2.is_infinite() {
+            self.raw_vel_mps = self.seg_vel_mps;
+        }
         self.mode = Mode::Csp { target_m };
     }
 
@@ -196,9 +220,21 @@ impl Demand {
     pub fn advance(&mut self, dt: f64) {
         match self.mode {
             Mode::Csp { target_m } => {
+                if self.accel_max_mps2.is_finite() {
+                    let dv = self.accel_max_mps2 * dt;
+                    self.raw_vel_mps += (self.seg_vel_mps - self.raw_vel_mps).clamp(-dv, dv);
+                    self.brake_before_the_limits(dt);
+                }
                 if self.raw_vel_mps != 0.0 {
                     let next = self.raw_pos_m + self.raw_vel_mps * dt;
-                    if (next - target_m) * self.raw_vel_mps >= 0.0 {
+                    let heading = if self.seg_vel_mps != 0.0 {
+                        self.seg_vel_mps
+                    } else {
+                        self.raw_vel_mps
+                    };
+                    if (next - target_m) * heading >= 0.0
+                        && (next - target_m) * self.raw_vel_mps >= 0.0
+                    {
                         // Segment done; the next setpoint is due now. Until
                         // it comes, carry on (extrapolate, then decelerate).
                         self.raw_pos_m = target_m;
@@ -243,6 +279,32 @@ impl Demand {
                 self.pos_m = p;
                 self.vel_mps = v;
             }
+        }
+    }
+
+    /// With the acceleration limited, the raw demand may run past a
+    /// target that stops abruptly; it never runs past the software limits:
+    /// within the stopping distance of one it decelerates as hard as
+    /// stopping there takes.
+    #[inline]
+    fn brake_before_the_limits(&mut self, dt: f64) {
+        let v = self.raw_vel_mps;
+        let room = if v > 0.0 {
+            self.limits_m.1 - self.raw_pos_m
+        } else {
+            self.raw_pos_m - self.limits_m.0
+        };
+        if v == 0.0 || !room.is_finite() {
+            return;
+        }
+        let need = v * v / (2.0 * room.max(1e-6));
+        if need >= self.accel_max_mps2 {
+            let dv = need * dt;
+            self.raw_vel_mps = if v.abs() <= dv {
+                0.0
+            } else {
+                v - dv * v.signum()
+            };
         }
     }
 

@@ -174,11 +174,12 @@ impl Default for GraphConfig {
         GraphConfig {
             // The default: a frame is missed after 20 ms + 5 ms.
             deadline_grace_ms: 5.0,
-            // One: hold at the first miss. Two would bridge a single late
-            // frame (this VM under CPU and disk load wakes a SCHED_FIFO
-            // thread up to ≈ 24 ms late); measured in the servo's
-            // late_frames tests, not yet shown to help (docs/faults.md).
-            hold_after_misses: 1,
+            // Two: a single frame late by up to a period (this VM under CPU
+            // and disk load wakes a SCHED_FIFO thread up to ≈ 24 ms late)
+            // misses one deadline and needs no hold; two in a row (≥ 45 ms
+            // of silence) is a source that stopped. Holds per loaded ride
+            // ≈ 175 → ≈ 8 in the servo's late_frames model.
+            hold_after_misses: 2,
             // Three consecutive misses (65 ms of silence) park.
             misses_before_park: 3,
             // Same count as for the command link: 3 periods (≈ 65 ms)

@@ -135,6 +135,10 @@ pub struct ControlConfig {
     /// (0 = decelerate at once). Drives on a field bus call this setpoint
     /// extrapolation.
     pub setpoint_extrapolation_s: f64,
+    /// Largest change of the interpolated demand's velocity from one
+    /// segment to the next, m/s² (0 = none: each segment starts at its
+    /// own velocity).
+    pub demand_acceleration_max_mps2: f64,
     /// Encoder resolution, bits per motor revolution.
     pub encoder_bits: u32,
     /// Rate of the load-mapping update (FK pose, Jacobian, leg-space mass
@@ -297,6 +301,14 @@ impl Default for ControlConfig {
             // would have taken it; measured in the servo's late_frames
             // tests, not yet shown to help under load (docs/faults.md).
             setpoint_extrapolation_s: 0.0,
+            // 4 m/s²: the drives' current stays below their 11.6 A peak
+            // whatever the setpoints' timing (a late, bunched or skipped
+            // setpoint costs at most this much acceleration; the position it
+            // lost is made up by the next segments). Above the ≈ 3 m/s² that
+            // washout cues reach, below the supervisor's 6 m/s² leg limit,
+            // which these drives do not hold with the full payload coupled
+            // across legs (servo late_frames tests, docs/faults.md).
+            demand_acceleration_max_mps2: 4.0,
             // 20-bit incremental/absolute encoder (common on this class).
             encoder_bits: 20,
             // 2 ms: legs move ≤ 1 mm in that time (0.5 m/s), a relative
@@ -317,8 +329,12 @@ impl Default for FaultConfig {
             // Normal tracking error is < 1 mm; 5 mm means the axis is not
             // following (design choice).
             following_error_limit_m: 0.005,
-            // Three missed 20 ms frames (design choice).
-            command_timeout_frames: 3,
+            // Five frames (100 ms, + half a frame): the EtherCAT
+            // SyncManager watchdog's default (ETG.1000). Three (60 ms) was
+            // less than a bridged late frame plus a late hold tick on a
+            // loaded host (≈ 45 + 24 ms): the drives quick-stopped though
+            // the master was alive.
+            command_timeout_frames: 5,
             // 0.5 g: firm but not violent for the rider (design choice).
             quick_stop_decel_mps2: 5.0,
             fault_decel_mps2: 10.0,
@@ -640,6 +656,12 @@ impl ControlConfig {
             self.setpoint_extrapolation_s,
             0.0,
             0.1,
+        )?;
+        check_range(
+            &format!("{k}.demand_acceleration_max_mps2"),
+            self.demand_acceleration_max_mps2,
+            0.0,
+            1000.0,
         )?;
         check(
             &format!("{k}.encoder_bits"),

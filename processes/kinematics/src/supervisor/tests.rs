@@ -255,11 +255,12 @@ fn silence_holds_then_parks_after_the_configured_misses_then_reengages() {
     let mut rig = Rig::new();
     rig.engage_and_run(|k| Some(ride(k)));
     rig.run(100, |k| Some(ride(k + 3000)));
+    // The first miss is bridged (default graph.hold_after_misses = 2).
+    let bridged = rig.frame(None);
+    assert_eq!((bridged.state, bridged.publish), (S::Running, false));
     let held = rig.frame(None);
     assert_eq!(held.state, S::Hold);
     assert!(held.enable);
-    rig.frame(None);
-    assert_eq!(rig.sup.state(), S::Hold);
     // Third consecutive miss (default misses_before_park = 3) parks.
     rig.frame(None);
     assert_eq!(rig.sup.state(), S::Parking);
@@ -333,6 +334,9 @@ fn a_hold_while_engaging_stops_the_ramp_instead_of_chasing_the_target() {
     }
     assert_eq!(rig.sup.state(), S::Engaging);
     let before = *rig.outputs.last().expect("frames");
+    // The first miss is bridged (nothing sent), the second holds.
+    let bridged = rig.frame(None);
+    assert_eq!((bridged.state, bridged.publish), (S::Engaging, false));
     let held = rig.frame(None);
     assert_eq!(held.state, S::Hold);
     let cfg = Config::default().graph.supervisor;
@@ -362,6 +366,9 @@ fn upstream_back_during_parking_reengages_bumplessly() {
 fn a_short_gap_holds_and_returns_to_running() {
     let mut rig = Rig::new();
     rig.engage_and_run(|k| Some(ride(k)));
+    // Default graph.hold_after_misses = 2: the first miss is bridged.
+    rig.frame(None);
+    assert_eq!(rig.sup.state(), S::Running);
     rig.frame(None);
     assert_eq!(rig.sup.state(), S::Hold);
     rig.frame(Some(ride(10)));
