@@ -31,7 +31,8 @@
 //!   latched until a reset.
 //! - NaN/Inf poses and poses whose legs leave the range are rejected (and
 //!   counted); a rejected frame counts as a missed one.
-//! - A bad frame (missed or rejected) in running or engaging is bridged
+//! - A missed frame (late: it may still come; a rejected pose is not) in
+//!   running or engaging is bridged
 //!   without a state change and without a leg command
 //!   ([`SupervisorOutput::publish`] false): the drives extrapolate the
 //!   motion for a frame, and the late frame, when it comes, is the next
@@ -704,11 +705,15 @@ impl Supervisor {
         }
     }
 
-    /// A bad frame within `hold_after_misses`: no step, no state change,
-    /// nothing published (the drives extrapolate; the late frame, when it
-    /// comes, is the next step). True when bridged.
+    /// A missed frame within `hold_after_misses` (none rejected): no step,
+    /// no state change, nothing published (the drives carry on; the late
+    /// frame, when it comes, is the next step). True when bridged.
     fn bridge(&mut self, fresh: bool) -> bool {
-        self.bridged = !fresh && self.bad_frames > 0 && self.bad_frames < self.hold_after;
+        // Only frames that are late: a rejected pose will not come again.
+        self.bridged = !fresh
+            && self.bad_frames > 0
+            && self.bad_frames < self.hold_after
+            && self.bad_rejected == 0;
         self.bridged
     }
 

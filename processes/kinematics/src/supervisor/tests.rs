@@ -311,16 +311,22 @@ fn late_frames_bridge_then_hold_with_hysteresis_and_every_hold_is_counted() {
     let h = rig.sup.holds();
     assert_eq!((h.holds, h.frames, h.longest_frames), (1, 1, 1));
     assert_eq!(h.last_reason, super::HoldReason::Missed);
-    // A rejected pose and a miss together: a hold for both reasons.
+    // A rejected pose is not bridged (it will not come again): a hold at
+    // once; with a miss after it, a hold for both reasons.
     let mut bad = ride(3081);
     bad.x_m = f64::NAN;
+    let out = rig.frame(Some(bad));
+    assert_eq!((out.state, out.publish), (S::Hold, true));
+    assert_eq!(rig.sup.holds().last_reason, super::HoldReason::Rejected);
+    rig.frame(Some(ride(3082)));
+    assert_eq!(rig.sup.state(), S::Running);
     rig.frame(Some(bad));
     rig.frame(None);
     rig.frame(None);
     assert_eq!(rig.sup.state(), S::Parking, "three bad frames park");
     let h = rig.sup.holds();
-    assert_eq!((h.holds, h.frames, h.longest_frames), (2, 2, 1));
-    assert_eq!(h.last_reason, super::HoldReason::MissedAndRejected);
+    assert_eq!((h.holds, h.frames, h.longest_frames), (3, 4, 2));
+    assert_eq!(h.last_reason, super::HoldReason::Rejected);
     rig.assert_limits();
 }
 
