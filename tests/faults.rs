@@ -28,7 +28,8 @@ use hexacue_runtime::ports::{Frame, FrameSubscriber, MONITOR_BUFFER};
 use serde_json::Value;
 
 use crate::graph::{
-    alive, assert_legs_within_limits, hexacue, prefix, serial, started_pids, summary_path, Watchdog,
+    alive, assert_legs_within_limits, hexacue, prefix, run_to_summary, serial, started_pids,
+    summary_path, Watchdog,
 };
 
 /// When the fault is injected, s after every process is ready (the
@@ -633,30 +634,11 @@ fn a_killed_launcher_leaves_no_process_and_the_next_start_is_clean() {
         std::thread::sleep(Duration::from_millis(50));
     }
     // The next start on the same prefix cleans up and runs.
-    let json = summary_path(&p);
-    let mut second = Watchdog(Some(
-        hexacue()
-            .args([
-                "run",
-                "--prefix",
-                &p,
-                "--duration",
-                "3",
-                "--quiet",
-                "--summary-json",
-            ])
-            .arg(&json)
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("second run"),
-    ));
-    let status = second.wait(Duration::from_secs(180));
-    let stderr = second.stderr();
-    assert!(status.success(), "{stderr}");
-    let summary: Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("json");
-    let _ = std::fs::remove_file(&json);
+    let summary = run_to_summary(
+        &["run", "--prefix", &p, "--duration", "3", "--quiet"],
+        &p,
+        Duration::from_secs(180),
+    );
     assert_eq!(
         summary["supervisor"]["final_state"], "parked",
         "{summary:#}"

@@ -115,6 +115,30 @@ pub(crate) fn summary_path(p: &str) -> PathBuf {
     std::env::temp_dir().join(format!("hexacue-{p}-summary.json"))
 }
 
+/// Run `hexacue` with `args` and `--summary-json` to its end (within the
+/// hang guard `guard`), assert it exited 0, and return the summary of
+/// graph `prefix`.
+pub(crate) fn run_to_summary(args: &[&str], prefix: &str, guard: Duration) -> serde_json::Value {
+    let json = summary_path(prefix);
+    let mut run = Watchdog(Some(
+        hexacue()
+            .args(args)
+            .arg("--summary-json")
+            .arg(&json)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("hexacue run"),
+    ));
+    let st = run.wait(guard);
+    let stderr = run.stderr();
+    assert!(st.success(), "{stderr}");
+    let summary =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("summary")).expect("json");
+    let _ = std::fs::remove_file(&json);
+    summary
+}
+
 #[test]
 fn the_default_graph_runs_end_to_end_within_limits() {
     let _serial = serial();
@@ -896,39 +920,27 @@ fn a_launch_file_with_a_cycle_is_refused_with_exit_2() {
 fn a_harsh_random_ride_through_the_graph_ends_parked_by_the_ride_end() {
     let _serial = serial();
     let p = prefix("harsh");
-    let json = summary_path(&p);
-    let mut run = Watchdog(Some(
-        hexacue()
-            .args([
-                "run",
-                "--prefix",
-                &p,
-                "--quiet",
-                "--scenario",
-                "builtin:random:5",
-                "--at-end",
-                "stop",
-                "--set",
-                "sim.random.steer_amplitude_rad=0.785",
-                "--set",
-                "sim.random.pedal_torque_max_nm=250.0",
-                "--set",
-                "sim.random.duration_s=30.0",
-                "--summary-json",
-            ])
-            .arg(&json)
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("hexacue run"),
-    ));
     // A hang guard for a 30 s ride, not a timing verdict.
-    let st = run.wait(Duration::from_secs(400));
-    let stderr = run.stderr();
-    assert!(st.success(), "{stderr}");
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).expect("summary")).expect("json");
-    let _ = std::fs::remove_file(&json);
+    let summary = run_to_summary(
+        &[
+            "run",
+            "--prefix",
+            &p,
+            "--quiet",
+            "--scenario",
+            "builtin:random:5",
+            "--at-end",
+            "stop",
+            "--set",
+            "sim.random.steer_amplitude_rad=0.785",
+            "--set",
+            "sim.random.pedal_torque_max_nm=250.0",
+            "--set",
+            "sim.random.duration_s=30.0",
+        ],
+        &p,
+        Duration::from_secs(400),
+    );
     assert_eq!(summary["ended_by"], "ride-end", "{summary:#}");
     assert_eq!(
         summary["supervisor"]["final_state"], "parked",
