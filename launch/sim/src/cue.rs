@@ -323,4 +323,50 @@ mod tests {
         assert_eq!(a.sum_rms, b.sum_rms);
         assert_eq!(a.workspace_peak, b.workspace_peak);
     }
+
+    /// The felt force in the frame table (`pf_*`, what the scores, plots and
+    /// recordings use) is that of the pose commanded, rebuilt here from the
+    /// pose columns alone, on a ride where the workspace stage scales and
+    /// brakes the filters' pose (fuzzy `builtin:random:1234`).
+    #[test]
+    fn the_felt_force_is_that_of_the_commanded_pose_where_the_workspace_stage_acts() {
+        let mut cfg = Config::default();
+        cfg.washout.mode = WashoutMode::Fuzzy;
+        let (records, _) = simulate(&cfg, "builtin:random:1234").expect("ride");
+        let scaled = records
+            .iter()
+            .filter(|r| r.washout.workspace.scale < 0.999)
+            .count();
+        let limited = records
+            .iter()
+            .filter(|r| r.washout.workspace.limited)
+            .count();
+        assert!(scaled > 100, "the stage scaled {scaled} frames");
+        let t = table_of(&records);
+        let c = |n: &str| t.col(n).expect(n).to_vec();
+        let (x, y, z) = (c("x_m"), c("y_m"), c("z_m"));
+        let (roll, pitch, yaw) = (c("roll_rad"), c("pitch_rad"), c("yaw_rad"));
+        let pf = [c("pf_x"), c("pf_y"), c("pf_z")];
+        let dt = FRAME_PERIOD_S;
+        let (mut err, mut norm) = (0.0_f64, 0.0_f64);
+        for k in 2..t.len() {
+            let d2 = |v: &[f64]| (v[k] - 2.0 * v[k - 1] + v[k - 2]) / (dt * dt);
+            let a = nalgebra::Vector3::new(d2(&x), d2(&y), d2(&z) + GRAVITY_MPS2);
+            let pose = Pose {
+                roll_rad: roll[k],
+                pitch_rad: pitch[k],
+                yaw_rad: yaw[k],
+                ..Pose::NEUTRAL
+            };
+            let f = pose.rotation().inverse() * a;
+            for i in 0..3 {
+                err = err.max((f[i] - pf[i][k]).abs());
+                norm = norm.max(pf[i][k].abs());
+            }
+        }
+        assert!(
+            err <= 1e-9 * norm.max(1.0),
+            "largest difference {err} m/s² ({scaled} frames scaled, {limited} braked)"
+        );
+    }
 }

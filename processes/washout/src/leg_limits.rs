@@ -105,6 +105,15 @@ impl LegLimits {
         self.r = p;
     }
 
+    /// Take over the motion state (legs, velocities, accelerations, last
+    /// target) of `previous`; the limits stay this one's.
+    pub(crate) fn continue_from(&mut self, previous: &LegLimits) {
+        self.p = previous.p;
+        self.v = previous.v;
+        self.a = previous.a;
+        self.r = previous.r;
+    }
+
     /// The legs after the last step, m.
     pub(crate) fn position(&self) -> &[f64; 6] {
         &self.p

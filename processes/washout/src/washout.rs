@@ -98,8 +98,8 @@ pub struct Washout {
     /// What the input is saturated to.
     bounds: PlausibilityConfig,
     workspace: WorkspaceStage,
-    /// Commanded translations of the last two frames, for the felt
-    /// acceleration when the workspace stage changed the pose.
+    /// Commanded translations of the last two frames, for the felt force
+    /// ([`Washout::felt_force`]).
     commanded: [[f64; 3]; 2],
 }
 
@@ -189,6 +189,8 @@ impl Washout {
         self.pose_margins = previous.margins_of_pose();
         self.margins_due = false;
         self.pose_trig = previous.pose_trig;
+        self.workspace.continue_from(&previous.workspace);
+        self.commanded = previous.commanded;
     }
 
     /// Back to neutral with every filter at rest.
@@ -260,7 +262,6 @@ impl Washout {
 
         // Translational channel: K·f high-passed and double-integrated.
         let mut position = [0.0; 3];
-        let mut accel = [0.0; 3];
         for i in 0..3 {
             let o = self.trans[i].step(
                 p.k[i] * f[i],
@@ -270,7 +271,6 @@ impl Washout {
                 dt,
             );
             position[i] = o.position;
-            accel[i] = o.acceleration;
         }
         // Tilt coordination: low-pass K·f_x, K·f_y; asin; rate limit after.
         let mut target = [0.0; 2];
@@ -314,29 +314,13 @@ impl Washout {
         // computed by `prepare_next`, after this frame's pose has gone out.
         self.margins_due = true;
         self.pose_trig = EulerTrig::of(&self.pose);
-        let mut r = self.pose_trig.matrix();
+        let r = self.pose_trig.matrix();
         // The last stage: inside the workspace and the leg limits.
         let (command, ws) = self.workspace.step(&self.pose, &r);
-        let mut a = Vector3::from(accel);
-        if ws.scale != 1.0 || ws.limited {
-            r = command.rotation().into_inner();
-            a = if ws.limited {
-                // The acceleration of the commanded translation over the last
-                // two frames.
-                let [p1, p2] = self.commanded;
-                let p0 = [command.x_m, command.y_m, command.z_m];
-                Vector3::from(core::array::from_fn(|i| {
-                    (p0[i] - 2.0 * p1[i] + p2[i]) / (dt * dt)
-                }))
-            } else {
-                a * ws.scale
-            };
-        }
-        self.commanded = [[command.x_m, command.y_m, command.z_m], self.commanded[0]];
-        let felt = r.transpose() * (a + Vector3::new(0.0, 0.0, GRAVITY_MPS2));
+        let felt = self.felt_force(&command, (ws.scale == 1.0 && !ws.limited).then_some(&r));
         WashoutOutput {
             pose: command,
-            platform_specific_force_mps2: [felt.x, felt.y, felt.z],
+            platform_specific_force_mps2: felt,
             tuning: Tuning {
                 dl: [m[0], m[1], m[2]],
                 al: [m[3], m[4], m[5]],
@@ -349,6 +333,36 @@ impl Washout {
             },
             workspace: ws,
         }
+    }
+
+    /// The specific force felt on the pose `command`, platform frame, m/s²:
+    /// `Rᵀ·(a + (0, 0, g))` with `a` the backward second difference of the
+    /// commanded translation over this frame and the last two,
+    /// `(p_k − 2·p_{k−1} + p_{k−2})/dt²`, and `R` the rotation of `command`
+    /// (`rotation` when the caller has it). This is the acceleration of the
+    /// poses actually sent, whatever the workspace stage did to them (a
+    /// scale that changes from frame to frame, braked legs), so every score,
+    /// plot and recording rebuilds it from the pose columns alone. Like the
+    /// rates of the scores (backward differences of the angles), it lags the
+    /// filters' instantaneous acceleration by about one frame.
+    fn felt_force(
+        &mut self,
+        command: &Pose,
+        rotation: Option<&nalgebra::Matrix3<f64>>,
+    ) -> [f64; 3] {
+        let dt = self.dt;
+        let p0 = [command.x_m, command.y_m, command.z_m];
+        let [p1, p2] = self.commanded;
+        let a = Vector3::from(core::array::from_fn(|i| {
+            (p0[i] - 2.0 * p1[i] + p2[i]) / (dt * dt)
+        }));
+        self.commanded = [p0, p1];
+        let g = a + Vector3::new(0.0, 0.0, GRAVITY_MPS2);
+        let felt = match rotation {
+            Some(r) => r.transpose() * g,
+            None => command.rotation().inverse_transform_vector(&g),
+        };
+        [felt.x, felt.y, felt.z]
     }
 
     /// This frame's parameters: fixed, or from the fuzzy tuner.

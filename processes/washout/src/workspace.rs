@@ -113,6 +113,14 @@ impl WorkspaceStage {
         self.last = Pose::NEUTRAL;
     }
 
+    /// Carry on from `previous` (same platform and frame period): the leg
+    /// limits' state and the last pose, so that a live parameter change
+    /// neither brakes the legs from neutral nor jumps.
+    pub(crate) fn continue_from(&mut self, previous: &WorkspaceStage) {
+        self.limits.continue_from(&previous.limits);
+        self.last = previous.last;
+    }
+
     /// Smooth maximum of the legs' use of their room.
     fn usage(&self, legs: &[f64; 6]) -> f64 {
         let mut sum = 0.0;

@@ -373,3 +373,59 @@ fn continue_from_carries_the_states_over_bumplessly() {
         "the switch moved the pose by {switch_step}, the ride by at most {ride_step} per frame"
     );
 }
+
+/// With the workspace stage on, a live parameter change carries the leg
+/// limits' state over too: the switching frame moves the pose no more than
+/// the ride moves it per frame (a fresh leg limiter would brake the legs from
+/// neutral and pull the pose toward it).
+#[test]
+fn continue_from_is_bumpless_with_the_workspace_stage() {
+    let input = |k: usize| {
+        let t = k as f64 * DT;
+        (
+            [2.5 * (0.5 * t).sin(), 1.5 * (0.3 * t).cos(), G],
+            [0.1 * (0.4 * t).sin(), 0.05, 0.2],
+        )
+    };
+    let mut reference = full_washout(WashoutMode::Fuzzy);
+    let mut before = [0.0; 6];
+    for k in 0..400 {
+        let (f, w) = input(k);
+        before = reference.step(&f, &w).pose.to_array();
+    }
+    assert!(
+        before.iter().any(|v| v.abs() > 0.01),
+        "the pose is away from neutral: {before:?}"
+    );
+    let mut fixed = full_washout(WashoutMode::Fixed);
+    fixed.continue_from(&reference);
+    let mut same = full_washout(WashoutMode::Fuzzy);
+    same.continue_from(&reference);
+    let (mut ride_step, mut switch_step): (f64, f64) = (0.0, 0.0);
+    let mut prev_ref = before;
+    for k in 400..500 {
+        let (f, w) = input(k);
+        let r = reference.step(&f, &w);
+        let s = same.step(&f, &w);
+        assert_eq!(r.pose, s.pose, "frame {k}: same parameters");
+        assert_eq!(
+            r.platform_specific_force_mps2,
+            s.platform_specific_force_mps2
+        );
+        let ra = r.pose.to_array();
+        for i in 0..6 {
+            ride_step = ride_step.max((ra[i] - prev_ref[i]).abs());
+        }
+        prev_ref = ra;
+        if k == 400 {
+            let x = fixed.step(&f, &w).pose.to_array();
+            for i in 0..6 {
+                switch_step = switch_step.max((x[i] - before[i]).abs());
+            }
+        }
+    }
+    assert!(
+        switch_step <= 2.0 * ride_step,
+        "the switch moved the pose by {switch_step}, the ride by at most {ride_step} per frame"
+    );
+}
