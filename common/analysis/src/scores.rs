@@ -28,6 +28,9 @@ use crate::vestibular::{Canal, LagSum, Otolith, THRESHOLDS};
 /// Channel names, in order.
 pub const CHANNELS: [&str; 6] = ["f_x", "f_y", "f_z", "w_roll", "w_pitch", "w_yaw"];
 
+/// Rides at least this long (frames) are scored on two threads.
+pub const PARALLEL_FRAMES: usize = 20_000;
+
 /// Largest delay searched, s.
 pub const MAX_DELAY_S: f64 = 2.0;
 
@@ -121,10 +124,27 @@ pub fn score(
     workspace: &[f64],
     dt_s: f64,
 ) -> CueScores {
-    let pv = vestibular.perceive(vehicle, dt_s);
-    let pp = vestibular.perceive(platform, dt_s);
     let th = vestibular.thresholds();
-    let channels = std::array::from_fn(|i| channel(&pv.0[i], &pp.0[i], th[i], dt_s));
+    let one = |i: usize| {
+        let m = &vestibular.models[i];
+        let (v, p) = (
+            m.simulate(&vehicle.0[i], dt_s),
+            m.simulate(&platform.0[i], dt_s),
+        );
+        channel(&v, &p, th[i], dt_s)
+    };
+    // Each channel is independent: a long ride's six are scored on two
+    // threads (the same arithmetic, so the same scores to the bit).
+    let channels: [ChannelScore; 6] = if vehicle.0[0].len() >= PARALLEL_FRAMES {
+        std::thread::scope(|s| {
+            let other = s.spawn(|| [one(3), one(4), one(5)]);
+            let [a, b, c] = [one(0), one(1), one(2)];
+            let [d, e, f] = other.join().expect("a scoring thread panicked");
+            [a, b, c, d, e, f]
+        })
+    } else {
+        std::array::from_fn(one)
+    };
     let sum_rms: f64 = channels.iter().map(|c: &ChannelScore| c.rms_error).sum();
     CueScores {
         channels,

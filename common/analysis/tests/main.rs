@@ -231,3 +231,29 @@ proptest::proptest! {
         );
     }
 }
+
+/// A long ride's six channels are scored on two threads: the scores are
+/// those of each channel scored on its own, to the bit.
+#[test]
+fn a_long_ride_scored_on_two_threads_equals_each_channel_on_its_own() {
+    use hexacue_analysis::scores::PARALLEL_FRAMES;
+    let n = PARALLEL_FRAMES + 123;
+    let sig = |a: f64, f: f64, ph: f64| -> Vec<f64> {
+        (0..n)
+            .map(|k| a * (2.0 * PI * f * k as f64 * DT + ph).sin())
+            .collect()
+    };
+    let vehicle = Motion(std::array::from_fn(|i| {
+        sig(1.0 + i as f64, 0.1 * (i + 1) as f64, 0.0)
+    }));
+    let platform = Motion(std::array::from_fn(|i| {
+        sig(0.5 + i as f64, 0.1 * (i + 1) as f64, 0.3)
+    }));
+    let v = Vestibular::default();
+    let s = score(&v, &vehicle, &platform, &vec![0.5; n], DT);
+    let (pv, pp) = (v.perceive(&vehicle, DT), v.perceive(&platform, DT));
+    for (i, th) in v.thresholds().into_iter().enumerate() {
+        let alone = channel(&pv.0[i], &pp.0[i], th, DT);
+        assert_eq!(s.channels[i], alone, "channel {i}");
+    }
+}

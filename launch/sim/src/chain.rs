@@ -73,17 +73,39 @@ enum Drives {
     Emulated(Box<ServoDrives>),
 }
 
-/// The lock-step chain.
-pub struct Chain {
+/// The chain's first half: scenario, bicycle dynamics, plausibility guard,
+/// washout. It needs nothing from the second half, so a long ride can run
+/// the halves on two threads ([`Chain::into_halves`]).
+pub struct Front {
     scenario: Scenario,
     bicycle: Option<Bicycle>,
     guard: MotionGuard,
     washout: Washout,
+    frame: u64,
+}
+
+/// What the first half hands the second, one frame.
+#[derive(Debug, Clone, Copy)]
+pub struct Cue {
+    t_s: f64,
+    driver: DriverInput,
+    motion: VehicleMotion,
+    motion_rejected: bool,
+    washout: WashoutOutput,
+}
+
+/// The chain's second half: inverse kinematics, safety supervisor, drives.
+pub struct Back {
     platform: StewartPlatform,
     supervisor: Supervisor,
     drives: Drives,
     feedback: ServoFeedback,
-    frame: u64,
+}
+
+/// The lock-step chain.
+pub struct Chain {
+    front: Front,
+    back: Back,
 }
 
 impl Chain {
@@ -106,68 +128,93 @@ impl Chain {
         supervisor.control(ControlCommand::Engage);
         let neutral = platform.inverse(&Pose::NEUTRAL);
         Ok(Chain {
-            scenario,
-            bicycle,
-            guard: MotionGuard::new(cfg.plausibility),
-            washout,
-            platform,
-            supervisor,
-            drives: Drives::Ideal,
-            feedback: ServoFeedback {
-                actual_leg_m: neutral,
-                statusword: [SW_OPERATION_ENABLED; 6],
-                ..ServoFeedback::default()
+            front: Front {
+                scenario,
+                bicycle,
+                guard: MotionGuard::new(cfg.plausibility),
+                washout,
+                frame: 0,
             },
-            frame: 0,
+            back: Back {
+                platform,
+                supervisor,
+                drives: Drives::Ideal,
+                feedback: ServoFeedback {
+                    actual_leg_m: neutral,
+                    statusword: [SW_OPERATION_ENABLED; 6],
+                    ..ServoFeedback::default()
+                },
+            },
         })
+    }
+
+    /// The two halves, to run on two threads: feed every [`Front::step`]'s
+    /// cue to [`Back::step`] in order, then [`Chain::from_halves`]. The
+    /// records are the same as [`Chain::step`]'s, bit for bit.
+    pub fn into_halves(self) -> (Front, Back) {
+        (self.front, self.back)
+    }
+
+    /// The chain again, from its halves.
+    pub fn from_halves(front: Front, back: Back) -> Chain {
+        Chain { front, back }
     }
 
     /// Carry the platform on the servo emulator instead of ideal drives:
     /// powered up at the neutral pose, it follows the supervisor's leg
     /// commands and reports actual legs, currents and states.
     pub fn with_servo(mut self, cfg: &Config) -> Result<Chain> {
-        let mut drives = ServoDrives::new(&cfg.servo, self.platform.clone(), FRAME_PERIOD_S)
+        let b = &mut self.back;
+        let mut drives = ServoDrives::new(&cfg.servo, b.platform.clone(), FRAME_PERIOD_S)
             .context("building the servo emulator from [servo]")?;
         drives
-            .power_up(&self.platform.inverse(&Pose::NEUTRAL))
+            .power_up(&b.platform.inverse(&Pose::NEUTRAL))
             .context("enabling the servo drives")?;
-        self.feedback = drives.feedback();
-        self.drives = Drives::Emulated(Box::new(drives));
+        b.feedback = drives.feedback();
+        b.drives = Drives::Emulated(Box::new(drives));
         Ok(self)
     }
 
     /// The platform model used for inverse kinematics.
     pub fn platform(&self) -> &StewartPlatform {
-        &self.platform
+        &self.back.platform
     }
 
     /// The scenario being played.
     pub fn scenario(&self) -> &Scenario {
-        &self.scenario
+        &self.front.scenario
     }
 
     /// The bicycle dynamics (`None` for vehicle-motion scenarios).
     pub fn bicycle(&self) -> Option<&Bicycle> {
-        self.bicycle.as_ref()
+        self.front.bicycle.as_ref()
     }
 
     /// The safety supervisor (state, counters).
     pub fn supervisor(&self) -> &Supervisor {
-        &self.supervisor
+        &self.back.supervisor
     }
 
     /// The supervisor, for control requests (e.g. an e-stop in a test).
     pub fn supervisor_mut(&mut self) -> &mut Supervisor {
-        &mut self.supervisor
+        &mut self.back.supervisor
     }
 
     /// Frames whose vehicle motion the plausibility guard replaced.
     pub fn motion_rejected(&self) -> u64 {
-        self.guard.rejected()
+        self.front.guard.rejected()
     }
 
     /// Advance one frame.
     pub fn step(&mut self) -> FrameRecord {
+        let cue = self.front.step();
+        self.back.step(&cue)
+    }
+}
+
+impl Front {
+    /// Advance one frame: the vehicle's motion and the washout's cue.
+    pub fn step(&mut self) -> Cue {
         // Time from the frame count (no accumulated rounding).
         let t_s = self.frame as f64 * FRAME_PERIOD_S;
         self.frame += 1;
@@ -186,6 +233,20 @@ impl Chain {
         let washout = self
             .washout
             .step(&motion.specific_force_mps2, &motion.angular_velocity_rad_s);
+        Cue {
+            t_s,
+            driver,
+            motion,
+            motion_rejected: self.guard.rejected() > rejected_before,
+            washout,
+        }
+    }
+}
+
+impl Back {
+    /// Carry one frame's cue to the drives.
+    pub fn step(&mut self, cue: &Cue) -> FrameRecord {
+        let washout = cue.washout;
         let legs_m = self.platform.inverse(&washout.pose);
         let command = self.supervisor.check(&SupervisorInput {
             frames: 1,
@@ -222,10 +283,10 @@ impl Chain {
             }
         };
         FrameRecord {
-            t_s,
-            driver,
-            motion,
-            motion_rejected: self.guard.rejected() > rejected_before,
+            t_s: cue.t_s,
+            driver: cue.driver,
+            motion: cue.motion,
+            motion_rejected: cue.motion_rejected,
             washout,
             legs_m,
             command,

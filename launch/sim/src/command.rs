@@ -157,13 +157,20 @@ pub fn run(cfg: &Config, args: &SimArgs) -> Result<i32> {
     // long ride's records would grow to hundreds of MB and page faults on
     // fresh memory made each frame dearer the longer the ride.
     let mut cue = cue::CueColumns::with_capacity(frames as usize);
-    for _ in 0..frames {
-        let r = chain.step();
-        summary.add(&r);
+    let mut sink = |r: &crate::chain::FrameRecord| -> Result<()> {
+        summary.add(r);
         if let Some(w) = csv.as_mut() {
-            w.row(&r).context("writing the CSV")?;
+            w.row(r).context("writing the CSV")?;
         }
-        cue.push(&r);
+        cue.push(r);
+        Ok(())
+    };
+    if frames >= PIPELINE_FRAMES {
+        chain = pipelined(chain, frames, &mut sink)?;
+    } else {
+        for _ in 0..frames {
+            sink(&chain.step())?;
+        }
     }
     if let Some(w) = csv {
         w.finish().context("writing the CSV")?;
@@ -192,6 +199,70 @@ pub fn run(cfg: &Config, args: &SimArgs) -> Result<i32> {
         }
     );
     Ok(0)
+}
+
+/// Rides at least this long (frames) run the chain's halves on two threads.
+const PIPELINE_FRAMES: u64 = 5_000;
+
+/// Frames a batch carries from the first half's thread to the second.
+const BATCH: usize = 512;
+
+/// Run `frames` frames of `chain` with its halves on two threads: the
+/// scenario, dynamics and washout on one, the supervisor, drives and
+/// `sink` on this one, in batches of [`BATCH`] cues (two batches in flight,
+/// their buffers recycled). The records reach `sink` in order and are the
+/// same as those of `frames` calls of [`Chain::step`]. An error of `sink`
+/// stops both.
+fn pipelined(
+    chain: Chain,
+    frames: u64,
+    sink: &mut dyn FnMut(&crate::chain::FrameRecord) -> Result<()>,
+) -> Result<Chain> {
+    use std::sync::mpsc::sync_channel;
+    let (mut front, mut back) = chain.into_halves();
+    let (full_tx, full_rx) = sync_channel::<Vec<crate::chain::Cue>>(2);
+    let (empty_tx, empty_rx) = sync_channel::<Vec<crate::chain::Cue>>(3);
+    for _ in 0..3 {
+        empty_tx
+            .send(Vec::with_capacity(BATCH))
+            .expect("room for the buffers");
+    }
+    let result = std::thread::scope(|s| {
+        let producer = s.spawn(move || {
+            let mut left = frames;
+            while left > 0 {
+                let Ok(mut batch) = empty_rx.recv() else {
+                    break; // the consumer stopped
+                };
+                batch.clear();
+                let n = left.min(BATCH as u64);
+                for _ in 0..n {
+                    batch.push(front.step());
+                }
+                left -= n;
+                if full_tx.send(batch).is_err() {
+                    break;
+                }
+            }
+            front
+        });
+        let mut outcome = Ok(());
+        'consume: for batch in full_rx.iter() {
+            for c in &batch {
+                if let Err(e) = sink(&back.step(c)) {
+                    outcome = Err(e);
+                    break 'consume;
+                }
+            }
+            // The producer may have finished: a failed send is no error.
+            let _ = empty_tx.send(batch);
+        }
+        drop(full_rx);
+        drop(empty_tx);
+        let front = producer.join().expect("the chain's first half panicked");
+        outcome.map(|()| front)
+    });
+    result.map(|front| Chain::from_halves(front, back))
 }
 
 fn run_sweep(cfg: &Config, args: &SimArgs) -> Result<i32> {
@@ -235,4 +306,44 @@ fn run_sweep(cfg: &Config, args: &SimArgs) -> Result<i32> {
             .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The two-thread run gives the records of the one-thread run, in order,
+    /// a last partial batch included; an error of the sink stops it.
+    #[test]
+    fn the_pipelined_chain_gives_the_same_records_in_order() {
+        let cfg = Config::default();
+        let frames = PIPELINE_FRAMES + 7;
+        let chain = || {
+            Chain::new(
+                &cfg,
+                Scenario::parse("builtin:random:7", &cfg).expect("ride"),
+            )
+        };
+        let mut one = chain().expect("chain");
+        let expected: Vec<String> = (0..frames).map(|_| format!("{:?}", one.step())).collect();
+        let mut got = Vec::new();
+        let two = pipelined(chain().expect("chain"), frames, &mut |r| {
+            got.push(format!("{r:?}"));
+            Ok(())
+        })
+        .expect("run");
+        assert_eq!(got.len(), expected.len());
+        assert!(got == expected, "the records differ");
+        assert_eq!(two.supervisor().state(), one.supervisor().state());
+        let mut seen = 0;
+        let failed = pipelined(chain().expect("chain"), frames, &mut |_| {
+            seen += 1;
+            if seen == 1000 {
+                anyhow::bail!("disk full")
+            }
+            Ok(())
+        });
+        assert!(failed.is_err_and(|e| e.to_string() == "disk full"));
+        assert_eq!(seen, 1000);
+    }
 }
