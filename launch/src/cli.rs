@@ -12,6 +12,7 @@ use hexacue_launcher::node::NodeCommand;
 use hexacue_launcher::StackConfig;
 use hexacue_report::{export, report};
 use hexacue_sim::command as sim;
+use hexacue_sim::{bench_cue, tune};
 use hexacue_tools::{bench, probe, soak, top};
 
 use crate::{exit, geometry_cmd};
@@ -96,8 +97,12 @@ pub enum Command {
     /// Live monitor of a running graph (terminal UI).
     Top(top::TopArgs),
     /// Benchmarks: `bench jitter`, the graph's timing against a probe and a
-    /// bare iceoryx2 chain measured in the same run.
-    Bench(bench::BenchArgs),
+    /// bare iceoryx2 chain measured in the same run; `bench cue`, the cue
+    /// quality of every washout variant on a named ride set.
+    Bench(BenchCli),
+    /// Tune the washout for the configured rig: CMA-ES on the training
+    /// rides of a ride set under the workspace constraints; writes a preset.
+    Tune(tune::TuneArgs),
     /// Input sources: `hexacue input probe --device PATH | --outsim ADDR`.
     #[command(subcommand)]
     Input(probe::InputCommand),
@@ -105,6 +110,28 @@ pub enum Command {
     /// launch/manual.sh and debugging).
     #[command(subcommand, hide = true)]
     Node(NodeCommand),
+}
+
+/// `hexacue bench ...`: the tools' benchmarks and the cue benchmark (in
+/// the sim crate).
+#[derive(Debug, Args)]
+pub struct BenchCli {
+    /// Which benchmark.
+    #[command(subcommand)]
+    pub command: BenchCliCommand,
+}
+
+/// `hexacue bench` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum BenchCliCommand {
+    /// Every ride of a named ride set (default cue-set-v1) under every
+    /// washout variant (modes, presets): perceived-error scores, workspace
+    /// use, limits, supervisor interventions, washout compute time; a
+    /// Markdown table and JSON.
+    Cue(bench_cue::CueBenchArgs),
+    /// The tools' benchmarks.
+    #[command(flatten)]
+    Tools(bench::BenchCommand),
 }
 
 /// `hexacue config ...`
@@ -179,7 +206,13 @@ fn dispatch(cli: Cli) -> Result<i32> {
         Command::Export(args) => export::export_command(&args),
         Command::Report(args) => report::report_command(&args),
         Command::Top(args) => top::top_command(&args),
-        Command::Bench(args) => bench::bench_command(args, &global.stack()),
+        Command::Bench(BenchCli {
+            command: BenchCliCommand::Cue(args),
+        }) => bench_cue::run(&cfg, &args),
+        Command::Bench(BenchCli {
+            command: BenchCliCommand::Tools(command),
+        }) => bench::bench_command(bench::BenchArgs { command }, &global.stack()),
+        Command::Tune(args) => tune::run(&cfg, &args),
         Command::Input(probe::InputCommand::Probe(args)) => probe::run(&cfg, &args),
         Command::Node(node) => node.run(cfg).map(|()| exit::OK),
     }

@@ -84,6 +84,9 @@ pub struct Chain {
     drives: Drives,
     feedback: ServoFeedback,
     frame: u64,
+    /// Per-frame wall time of `Washout::step`, ns (when asked for with
+    /// [`Chain::time_washout`]).
+    washout_ns: Option<Vec<u32>>,
 }
 
 impl Chain {
@@ -119,7 +122,21 @@ impl Chain {
                 ..ServoFeedback::default()
             },
             frame: 0,
+            washout_ns: None,
         })
+    }
+
+    /// Measure the wall time of every frame's `Washout::step` (room for
+    /// `frames` frames reserved now): the cue benchmark's compute time.
+    /// Two clock reads a frame; off by default.
+    pub fn time_washout(&mut self, frames: usize) {
+        self.washout_ns = Some(Vec::with_capacity(frames));
+    }
+
+    /// The measured washout times, ns per frame (empty unless
+    /// [`Chain::time_washout`] was called).
+    pub fn washout_ns(&self) -> &[u32] {
+        self.washout_ns.as_deref().unwrap_or(&[])
     }
 
     /// Carry the platform on the servo emulator instead of ideal drives:
@@ -183,9 +200,13 @@ impl Chain {
         };
         let rejected_before = self.guard.rejected();
         let motion = self.guard.admit(&raw);
+        let started = self.washout_ns.is_some().then(std::time::Instant::now);
         let washout = self
             .washout
             .step(&motion.specific_force_mps2, &motion.angular_velocity_rad_s);
+        if let (Some(t0), Some(times)) = (started, self.washout_ns.as_mut()) {
+            times.push(u32::try_from(t0.elapsed().as_nanos()).unwrap_or(u32::MAX));
+        }
         let legs_m = self.platform.inverse(&washout.pose);
         let command = self.supervisor.check(&SupervisorInput {
             frames: 1,
