@@ -823,7 +823,7 @@ pub fn run(cfg: &Config, args: &TuneArgs) -> Result<i32> {
         out.rides_per_s()
     );
     let comment = format!(
-        "hexacue washout preset written by `hexacue tune --mode {mode} --ride-set {set} --budget {budget} --seed {seed}`\n\
+        "hexacue washout preset written by `hexacue tune --mode {mode} --ride-set {set} --budget {budget}{cap}{pop} --seed {seed}`\n\
          (hexacue ctl preset load NAME; also a --config file). Training mean fitness {:.4} (start {:.4}),\n\
          held-out {}; {} generations, {} candidates.",
         best.fitness,
@@ -837,6 +837,12 @@ pub fn run(cfg: &Config, args: &TuneArgs) -> Result<i32> {
         },
         set = args.ride_set,
         budget = args.budget,
+        cap = args
+            .max_seconds
+            .map_or(String::new(), |s| format!(" --max-seconds {s}")),
+        pop = args
+            .population
+            .map_or(String::new(), |p| format!(" --population {p}")),
         seed = args.seed,
     );
     let text = preset_text(&best.config, &comment)?;

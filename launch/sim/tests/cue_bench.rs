@@ -355,14 +355,17 @@ fn the_tuner_never_returns_a_preset_that_breaks_a_constraint() {
             }
         }
     }
-    // A rig on which nothing can be feasible: legs limited to 1 cm/s, so
-    // even the smallest cue of the space breaks the rate limit; the tuner
-    // then returns no preset.
+    // A rig on which nothing can be feasible: legs limited to 1 cm/s and
+    // no workspace stage to hold the washout to it, so even the smallest
+    // cue of the space breaks the rate limit; the tuner then returns no
+    // preset.
     let tight = Config::default()
         .with_sets(&[
             "graph.supervisor.engage_velocity_mps=0.005".into(),
             "graph.supervisor.park_velocity_mps=0.005".into(),
             "graph.supervisor.leg_velocity_max_mps=0.01".into(),
+            "washout.workspace.leg_velocity_max_mps=0.008".into(),
+            "washout.workspace.enabled=false".into(),
         ])
         .expect("tight");
     let train = scenarios(&tight, &["surge-pulse-1.0"]);
