@@ -355,16 +355,15 @@ fn the_tuner_never_returns_a_preset_that_breaks_a_constraint() {
             }
         }
     }
-    // A rig on which nothing can be feasible: legs limited to 1 cm/s and
-    // no workspace stage to hold the washout to it, so even the smallest
-    // cue of the space breaks the rate limit; the tuner then returns no
-    // preset.
+    // A rig on which nothing can be feasible: a supervisor jerk limit of
+    // 0.1 m/s³ and no workspace stage to hold the washout to it, on a
+    // pulse with one-frame edges (at the smallest scale of the space, 0.05,
+    // a leg jerk of the order of 2.5 m/s³): every candidate makes the
+    // supervisor intervene, and the tuner returns no preset.
     let tight = Config::default()
         .with_sets(&[
-            "graph.supervisor.engage_velocity_mps=0.005".into(),
-            "graph.supervisor.park_velocity_mps=0.005".into(),
-            "graph.supervisor.leg_velocity_max_mps=0.01".into(),
-            "washout.workspace.leg_velocity_max_mps=0.008".into(),
+            "graph.supervisor.leg_jerk_max_mps3=0.1".into(),
+            "washout.workspace.leg_jerk_max_mps3=0.1".into(),
             "washout.workspace.enabled=false".into(),
         ])
         .expect("tight");
@@ -372,7 +371,7 @@ fn the_tuner_never_returns_a_preset_that_breaks_a_constraint() {
     let out = tune(&tight, &train, &opts(TuneMode::Fixed, 2), |_| {}).expect("tune");
     assert!(
         out.best.is_none(),
-        "nothing is feasible at 1 cm/s of leg speed"
+        "nothing is feasible at 0.1 m/s³ of leg jerk"
     );
 }
 
