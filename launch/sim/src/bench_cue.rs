@@ -13,9 +13,10 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use anyhow::{anyhow, Context, Result};
+use anyhow::{Context, Result};
 use hexacue_analysis::scores::{CueScores, CHANNELS};
 use hexacue_common::config::Config;
+use hexacue_common::UsageError;
 use hexacue_input::Scenario;
 
 use crate::chain::Chain;
@@ -183,9 +184,9 @@ pub fn variants(cfg: &Config, modes: &[String], presets: &[String]) -> Result<Ve
         let (name, file) = p
             .split_once('=')
             .filter(|(n, f)| !n.is_empty() && !f.is_empty())
-            .ok_or_else(|| anyhow!("--preset {p}: expected NAME=FILE"))?;
+            .ok_or_else(|| UsageError(format!("--preset {p}: expected NAME=FILE")))?;
         let text = std::fs::read_to_string(file)
-            .with_context(|| format!("--preset {name}: reading {file}"))?;
+            .map_err(|e| UsageError(format!("--preset {name}: reading {file}: {e}")))?;
         let config = cfg
             .with_section("washout", &text, file)
             .with_context(|| format!("--preset {name}={file}"))?;
@@ -197,13 +198,14 @@ pub fn variants(cfg: &Config, modes: &[String], presets: &[String]) -> Result<Ve
     let mut names: Vec<&str> = out.iter().map(|v| v.name.as_str()).collect();
     names.sort_unstable();
     if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
-        return Err(anyhow!(
+        return Err(UsageError(format!(
             "variant `{}` named twice (--modes, --preset)",
             w[0]
-        ));
+        ))
+        .into());
     }
     if out.is_empty() {
-        return Err(anyhow!("no variant to run: give --modes or --preset"));
+        return Err(UsageError("no variant to run: give --modes or --preset".into()).into());
     }
     Ok(out)
 }

@@ -19,9 +19,10 @@
 //! a tuned preset answers for the documented table. docs/cueing.md lists
 //! the set.
 
-use anyhow::{anyhow, Result};
+use anyhow::Result;
 use hexacue_common::config::Config;
 use hexacue_common::constants::{FRAME_PERIOD_S, GRAVITY_MPS2};
+use hexacue_common::UsageError;
 use hexacue_input::Scenario;
 
 /// Name of the current ride set.
@@ -217,9 +218,10 @@ pub const CUE_SET_V1_RIDES: [Ride; 15] = [
 pub fn ride_set(name: &str) -> Result<&'static [Ride]> {
     match name {
         CUE_SET_V1 => Ok(&CUE_SET_V1_RIDES),
-        other => Err(anyhow!(
+        other => Err(UsageError(format!(
             "unknown ride set `{other}`: allowed is {CUE_SET_V1}"
-        )),
+        ))
+        .into()),
     }
 }
 
@@ -230,10 +232,11 @@ pub fn select(set: &'static [Ride], names: &[String]) -> Result<Vec<Ride>> {
     for n in names {
         if !set.iter().any(|r| r.name == n) {
             let all: Vec<&str> = set.iter().map(|r| r.name).collect();
-            return Err(anyhow!(
+            return Err(UsageError(format!(
                 "unknown ride `{n}`: the set has {}",
                 all.join(", ")
-            ));
+            ))
+            .into());
         }
     }
     Ok(set

@@ -32,6 +32,7 @@ use std::time::Instant;
 use anyhow::{anyhow, Context, Result};
 use hexacue_common::config::washout::{WashoutConfig, WashoutMode};
 use hexacue_common::config::Config;
+use hexacue_common::UsageError;
 use hexacue_input::Scenario;
 
 use crate::bench_cue::{parallel_map, run_ride, threads, RideResult};
@@ -98,7 +99,7 @@ impl Budget {
     /// `N` or `Ng`.
     pub fn parse(s: &str) -> Result<Budget> {
         let bad = || {
-            anyhow!("--budget {s}: expected a whole number of evaluations (400) or of generations with a g suffix (40g), at least 1")
+            UsageError(format!("--budget {s}: expected a whole number of evaluations (400) or of generations with a g suffix (40g), at least 1"))
         };
         let (num, gens) = match s.strip_suffix('g') {
             Some(n) => (n, true),
@@ -106,7 +107,7 @@ impl Budget {
         };
         let n: usize = num.parse().map_err(|_| bad())?;
         if n == 0 {
-            return Err(bad());
+            return Err(bad().into());
         }
         Ok(if gens {
             Budget::Generations(n)
@@ -597,7 +598,10 @@ pub fn tune(
     mut progress: impl FnMut(&Generation),
 ) -> Result<TuneOutcome> {
     if train.is_empty() {
-        return Err(anyhow!("no training rides to tune on"));
+        return Err(UsageError(
+            "no training rides to tune on (--rides names only held-out rides?)".into(),
+        )
+        .into());
     }
     let space = Space::new(opts.mode);
     let mode = match opts.mode {
@@ -732,10 +736,10 @@ fn mean_fitness(r: &[RideResult]) -> Option<f64> {
 pub fn run(cfg: &Config, args: &TuneArgs) -> Result<i32> {
     let budget = Budget::parse(&args.budget)?;
     if !(args.sigma > 0.0 && args.sigma <= 1.0) {
-        return Err(anyhow!("--sigma {}: allowed (0, 1]", args.sigma));
+        return Err(UsageError(format!("--sigma {}: allowed (0, 1]", args.sigma)).into());
     }
     if args.population.is_some_and(|p| p < 4) {
-        return Err(anyhow!("--population: at least 4"));
+        return Err(UsageError("--population: at least 4".into()).into());
     }
     let set = ride_set(&args.ride_set)?;
     let rides = select(set, &args.rides)?;

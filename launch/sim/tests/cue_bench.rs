@@ -413,3 +413,25 @@ fn a_tuned_preset_round_trips_through_config_loading() {
         assert!((a - b).abs() < 1e-12);
     }
 }
+
+#[test]
+fn bad_options_are_usage_errors_naming_what_is_allowed() {
+    use hexacue_common::UsageError;
+    for s in ["0", "x", "10q", "", "g"] {
+        let e = Budget::parse(s).expect_err(s);
+        assert!(e.downcast_ref::<UsageError>().is_some(), "{s}: {e}");
+        assert!(e.to_string().contains("40g"), "{e}");
+    }
+    assert_eq!(Budget::parse("40g").expect("gens"), Budget::Generations(40));
+    assert_eq!(
+        Budget::parse("400").expect("evals"),
+        Budget::Evaluations(400)
+    );
+    let set = ride_set(CUE_SET_V1).expect("set");
+    let e = select(set, &["nope".into()]).expect_err("ride");
+    assert!(e.downcast_ref::<UsageError>().is_some(), "{e}");
+    let e = ride_set("cue-set-v9").expect_err("set");
+    assert!(e.to_string().contains(CUE_SET_V1), "{e}");
+    let e = variants(&Config::default(), &[], &["a=/nonexistent/x.toml".into()]).expect_err("file");
+    assert!(e.downcast_ref::<UsageError>().is_some(), "{e}");
+}
