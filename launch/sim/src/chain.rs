@@ -82,6 +82,9 @@ pub struct Front {
     guard: MotionGuard,
     washout: Washout,
     frame: u64,
+    /// Per-frame wall time of `Washout::step`, ns (when asked for with
+    /// [`Chain::time_washout`]).
+    washout_ns: Option<Vec<u32>>,
 }
 
 /// What the first half hands the second, one frame.
@@ -134,6 +137,7 @@ impl Chain {
                 guard: MotionGuard::new(cfg.plausibility),
                 washout,
                 frame: 0,
+                washout_ns: None,
             },
             back: Back {
                 platform,
@@ -158,6 +162,19 @@ impl Chain {
     /// The chain again, from its halves.
     pub fn from_halves(front: Front, back: Back) -> Chain {
         Chain { front, back }
+    }
+
+    /// Measure the wall time of every frame's `Washout::step` (room for
+    /// `frames` frames reserved now): the cue benchmark's compute time.
+    /// Two clock reads a frame; off by default.
+    pub fn time_washout(&mut self, frames: usize) {
+        self.front.washout_ns = Some(Vec::with_capacity(frames));
+    }
+
+    /// The measured washout times, ns per frame (empty unless
+    /// [`Chain::time_washout`] was called).
+    pub fn washout_ns(&self) -> &[u32] {
+        self.front.washout_ns.as_deref().unwrap_or(&[])
     }
 
     /// Carry the platform on the servo emulator instead of ideal drives:
@@ -230,9 +247,13 @@ impl Front {
         };
         let rejected_before = self.guard.rejected();
         let motion = self.guard.admit(&raw);
+        let started = self.washout_ns.is_some().then(std::time::Instant::now);
         let washout = self
             .washout
             .step(&motion.specific_force_mps2, &motion.angular_velocity_rad_s);
+        if let (Some(t0), Some(times)) = (started, self.washout_ns.as_mut()) {
+            times.push(u32::try_from(t0.elapsed().as_nanos()).unwrap_or(u32::MAX));
+        }
         Cue {
             t_s,
             driver,
