@@ -151,6 +151,16 @@ impl Chain {
         self.bicycle.as_ref()
     }
 
+    /// The washout (its counters).
+    pub fn washout(&self) -> &Washout {
+        &self.washout
+    }
+
+    /// The washout, e.g. to inject a solver failure in a test.
+    pub fn washout_mut(&mut self) -> &mut Washout {
+        &mut self.washout
+    }
+
     /// The safety supervisor (state, counters).
     pub fn supervisor(&self) -> &Supervisor {
         &self.supervisor

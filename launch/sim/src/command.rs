@@ -26,6 +26,8 @@ pub enum WashoutMode {
     Fixed,
     /// Fuzzy real-time tuning of cutoffs, tilt-rate limit and scale.
     Fuzzy,
+    /// Model-predictive cueing (`[washout.mpc]`).
+    Mpc,
 }
 
 /// `hexacue sim` arguments.
@@ -101,6 +103,7 @@ impl SimArgs {
             let name = match m {
                 WashoutMode::Fixed => "fixed",
                 WashoutMode::Fuzzy => "fuzzy",
+                WashoutMode::Mpc => "mpc",
             };
             sets.push(format!("washout.mode=\"{name}\""));
         }
@@ -170,6 +173,7 @@ pub fn run(cfg: &Config, args: &SimArgs) -> Result<i32> {
     }
     let wall = started.elapsed().as_secs_f64();
     summary.finish(chain.supervisor(), chain.motion_rejected());
+    summary.set_mpc(chain.washout().mpc_stats());
     let mode = format!("{:?}", cfg.washout.mode).to_lowercase();
     println!("scenario: {} (washout {mode})", chain.scenario().name());
     print!("{}", summary.report());
@@ -209,6 +213,14 @@ fn run_sweep(cfg: &Config, args: &SimArgs) -> Result<i32> {
     let modes: Vec<bool> = match args.washout {
         Some(WashoutMode::Fixed) => vec![false],
         Some(WashoutMode::Fuzzy) => vec![true],
+        Some(WashoutMode::Mpc) => {
+            return Err(UsageError(
+                "--sweep --washout mpc: the sweep compares the fixed and fuzzy filters; \
+                 allowed: --washout fixed or fuzzy, or none for both"
+                    .into(),
+            )
+            .into())
+        }
         None => vec![false, true],
     };
     let points = sweep::sweep(cfg, &freqs, &modes)?;

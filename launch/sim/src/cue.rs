@@ -199,12 +199,12 @@ pub fn simulate(cfg: &Config, scenario: &str) -> Result<(Vec<FrameRecord>, Summa
     Ok((records, summary))
 }
 
-/// One row of the fixed-vs-fuzzy table.
+/// One row of the fixed / fuzzy / mpc table.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Row {
     /// Scenario.
     pub scenario: String,
-    /// `fixed` or `fuzzy`.
+    /// `fixed`, `fuzzy` or `mpc`.
     pub mode: String,
     /// Its scores.
     pub scores: CueScores,
@@ -216,13 +216,22 @@ pub struct Row {
 }
 
 /// The built-in scenarios scored.
-pub const BUILTINS: [&str; 3] = ["builtin:figure6", "builtin:sine", "builtin:step"];
+pub const BUILTINS: [&str; 4] = [
+    "builtin:figure6",
+    "builtin:sine",
+    "builtin:step",
+    "builtin:random:1234",
+];
 
-/// Score every built-in scenario in both modes with `cfg` otherwise.
+/// Score every built-in scenario in every mode with `cfg` otherwise.
 pub fn builtin_rows(cfg: &Config) -> Result<Vec<Row>> {
     let mut rows = Vec::new();
     for sc in BUILTINS {
-        for (mode, wm) in [("fixed", WashoutMode::Fixed), ("fuzzy", WashoutMode::Fuzzy)] {
+        for (mode, wm) in [
+            ("fixed", WashoutMode::Fixed),
+            ("fuzzy", WashoutMode::Fuzzy),
+            ("mpc", WashoutMode::Mpc),
+        ] {
             let mut c = cfg.clone();
             c.washout.mode = wm;
             let (records, summary) = simulate(&c, sc)?;

@@ -6,6 +6,7 @@ use hexacue_common::frames::POSE_AXES;
 use hexacue_common::wire::SupervisorState;
 use hexacue_kinematics::supervisor::Supervisor;
 use hexacue_kinematics::StewartPlatform;
+use hexacue_washout::MpcStats;
 
 use crate::chain::FrameRecord;
 
@@ -56,6 +57,25 @@ pub struct SupervisorSummary {
     pub motion_rejected: u64,
 }
 
+/// The model-predictive mode's solves over a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct MpcSummary {
+    /// Frames solved.
+    pub solves: u64,
+    /// Frames that got the classical output.
+    pub fallbacks: u64,
+    /// Solves accepted at the iteration limit with a small primal residual.
+    pub inaccurate: u64,
+    /// Solve time percentiles 50, 99, 99.9 (10 µs bins) and maximum, s.
+    pub p50_s: f64,
+    /// 99th percentile, s.
+    pub p99_s: f64,
+    /// 99.9th percentile, s.
+    pub p999_s: f64,
+    /// Longest, s.
+    pub max_s: f64,
+}
+
 /// Peaks and counts accumulated over the frames of a run.
 #[derive(Debug, Clone)]
 pub struct Summary {
@@ -89,6 +109,8 @@ pub struct Summary {
     pub workspace_limited: u64,
     /// Servo figures (when the emulator ran).
     pub servo: Option<ServoSummary>,
+    /// The model-predictive mode's solves (in that mode).
+    pub mpc: Option<MpcSummary>,
     leg_min: f64,
     leg_max: f64,
     leg_neutral: f64,
@@ -122,6 +144,7 @@ impl Summary {
             workspace_min_scale: 1.0,
             workspace_limited: 0,
             servo: None,
+            mpc: None,
             leg_min: platform.leg_min_m(),
             leg_max: platform.leg_max_m(),
             leg_neutral: platform.neutral_leg_length_m(),
@@ -239,6 +262,19 @@ impl Summary {
         s.motion_rejected = motion_rejected;
     }
 
+    /// Take the model-predictive mode's counters at the end of the run.
+    pub fn set_mpc(&mut self, stats: Option<&MpcStats>) {
+        self.mpc = stats.map(|m| MpcSummary {
+            solves: m.solves,
+            fallbacks: m.fallbacks,
+            inaccurate: m.inaccurate,
+            p50_s: m.percentile_s(50.0),
+            p99_s: m.percentile_s(99.0),
+            p999_s: m.percentile_s(99.9),
+            max_s: m.max_solve_s,
+        });
+    }
+
     /// Highest leg use over all legs, %.
     pub fn peak_leg_use_pct(&self) -> f64 {
         self.leg_use_pct.iter().copied().fold(0.0, f64::max)
@@ -311,6 +347,18 @@ impl Summary {
             "workspace stage: pose scaled toward neutral in {} frames (smallest scale {:.3}), leg limits in {} frames\n",
             self.workspace_scaled, self.workspace_min_scale, self.workspace_limited
         ));
+        if let Some(m) = &self.mpc {
+            s.push_str(&format!(
+                "mpc: {} solves, {} fallbacks to the classical output, {} accepted at the iteration limit; solve time p50 {:.3} ms, p99 {:.3} ms, p99.9 {:.3} ms, max {:.3} ms\n",
+                m.solves,
+                m.fallbacks,
+                m.inaccurate,
+                m.p50_s * 1e3,
+                m.p99_s * 1e3,
+                m.p999_s * 1e3,
+                m.max_s * 1e3
+            ));
+        }
         if let Some(v) = &self.servo {
             s.push_str(&format!(
                 "servo: max following error {:.3} mm, max |actual − command| {:.2} mm, max |iq| {:.2} A, fault frames {}, frames not enabled {}\n",

@@ -85,6 +85,15 @@ impl TranslationalAxis {
     }
 }
 
+impl TranslationalAxis {
+    /// Set the platform position and velocity (the model-predictive mode
+    /// keeps the classical filters on its state, so that a fallback frame
+    /// or a switch of mode goes on from it).
+    pub fn set_motion(&mut self, position: f64, velocity: f64) {
+        self.pv = [flush(position), flush(velocity)];
+    }
+}
+
 /// Second-order low-pass `ω²/(s²+2ζωs+ω²)` with states `[y, ẏ]`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct Lowpass2 {
@@ -126,6 +135,18 @@ impl RateHighpass {
         );
         self.u_prev = flush(u);
         (self.angle, u - omega * self.angle)
+    }
+}
+
+impl RateHighpass {
+    /// The high-passed angle, rad.
+    pub fn angle(&self) -> f64 {
+        self.angle
+    }
+
+    /// Set the high-passed angle, rad.
+    pub fn set_angle(&mut self, angle: f64) {
+        self.angle = flush(angle);
     }
 }
 

@@ -105,6 +105,15 @@ impl LegLimits {
         self.r = p;
     }
 
+    /// Carry on from `previous`'s legs (positions, velocities,
+    /// accelerations, last target), with this one's limits.
+    pub(crate) fn continue_from(&mut self, previous: &LegLimits) {
+        self.p = previous.p;
+        self.v = previous.v;
+        self.a = previous.a;
+        self.r = previous.r;
+    }
+
     /// The legs after the last step, m.
     pub(crate) fn position(&self) -> &[f64; 6] {
         &self.p

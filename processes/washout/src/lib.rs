@@ -50,11 +50,14 @@ mod filters;
 mod fuzzy;
 mod leg_limits;
 mod margins;
+mod mpc;
 pub mod node;
+pub mod qp;
 mod washout;
 mod workspace;
 
 pub use error::WashoutError;
 pub use hexacue_common::config::washout::{WashoutConfig, WashoutMode};
+pub use mpc::MpcStats;
 pub use washout::{Tuning, Washout, WashoutOutput};
 pub use workspace::WorkspaceReport;

@@ -218,13 +218,15 @@ pub fn mode_code(mode: WashoutMode) -> u32 {
     match mode {
         WashoutMode::Fixed => 1,
         WashoutMode::Fuzzy => 2,
+        WashoutMode::Mpc => 3,
     }
 }
 
 fn build(cfg: &Config, platform: &StewartPlatform) -> Result<Washout, crate::WashoutError> {
     Ok(
         Washout::new(&cfg.washout, platform.clone(), FRAME_PERIOD_S)?
-            .with_input_bounds(cfg.plausibility),
+            .with_input_bounds(cfg.plausibility)
+            .with_mpc_budget(cfg.washout.mpc.budget_ms),
     )
 }
 

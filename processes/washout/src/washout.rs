@@ -15,6 +15,8 @@ use crate::margins::Margins;
 use crate::workspace::{WorkspaceReport, WorkspaceStage};
 use crate::WashoutError;
 
+mod mpc_mode;
+
 /// Fuzzy inputs and the parameters in use this frame (in fixed mode the
 /// fixed values; the inputs are computed in both modes).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -101,6 +103,26 @@ pub struct Washout {
     /// Commanded translations of the last two frames, for the felt
     /// acceleration when the workspace stage changed the pose.
     commanded: [[f64; 3]; 2],
+    /// Commanded poses of the last two frames (every mode), for the
+    /// velocity a switch to the model-predictive mode starts from.
+    history: [[f64; 6]; 2],
+    /// The model-predictive controller (`mode = "mpc"` only).
+    mpc: Option<Box<crate::mpc::Mpc>>,
+}
+
+/// What the classical filters made of one frame's input.
+#[derive(Debug, Clone, Copy)]
+struct Filtered {
+    /// Saturated specific force minus `(0, 0, g)`, m/s².
+    f: [f64; 3],
+    /// Saturated angular rate, rad/s.
+    w: [f64; 3],
+    /// Normalised margins of the last pose.
+    m: [f64; 6],
+    lfsf: [f64; 3],
+    p: Fixed,
+    /// Translational acceleration of the filters' pose, m/s².
+    accel: [f64; 3],
 }
 
 impl Washout {
@@ -133,7 +155,15 @@ impl Washout {
         let engine = FuzzyEngine::new(&cfg.fuzzy, &fixed_out)?;
         let order3 = t.order == 3;
         let margins = Margins::new(&platform);
-        let workspace = WorkspaceStage::new(&cfg.workspace, platform, dt_s);
+        let workspace = WorkspaceStage::new(&cfg.workspace, platform.clone(), dt_s);
+        let mpc = (cfg.mode == WashoutMode::Mpc).then(|| {
+            Box::new(crate::mpc::Mpc::new(
+                &cfg.mpc,
+                platform,
+                dt_s,
+                workspace.plan_limits(cfg.mpc.limit_fraction),
+            ))
+        });
         Ok(Washout {
             mode: cfg.mode,
             dt: dt_s,
@@ -158,6 +188,8 @@ impl Washout {
             bounds: PlausibilityConfig::default(),
             workspace,
             commanded: [[0.0; 3]; 2],
+            history: [[0.0; 6]; 2],
+            mpc,
         })
     }
 
@@ -189,6 +221,10 @@ impl Washout {
         self.pose_margins = previous.margins_of_pose();
         self.margins_due = false;
         self.pose_trig = previous.pose_trig;
+        self.workspace.continue_from(&previous.workspace);
+        self.commanded = previous.commanded;
+        self.history = previous.history;
+        self.mpc_continue_from(previous);
     }
 
     /// Back to neutral with every filter at rest.
@@ -204,6 +240,10 @@ impl Washout {
         self.pose_trig = EulerTrig::of(&Pose::NEUTRAL);
         self.workspace.reset();
         self.commanded = [[0.0; 3]; 2];
+        self.history = [[0.0; 6]; 2];
+        if let Some(m) = self.mpc.as_mut() {
+            m.start_from([0.0; 6], [0.0; 6]);
+        }
     }
 
     /// Compute what the next [`Self::step`] needs from this one's pose (its
@@ -241,6 +281,24 @@ impl Washout {
         specific_force_mps2: &[f64; 3],
         angular_velocity_rad_s: &[f64; 3],
     ) -> WashoutOutput {
+        let fl = self.filters(specific_force_mps2, angular_velocity_rad_s);
+        let out = if self.mpc.is_some() {
+            self.step_mpc(&fl)
+        } else {
+            self.step_classical(&fl)
+        };
+        self.history = [out.pose.to_array(), self.history[0]];
+        out
+    }
+
+    /// The classical filters (and the fuzzy tuner): every mode runs them,
+    /// so that the model-predictive mode's fallback and a switch of mode go
+    /// on without a jump. Sets the filters' pose.
+    fn filters(
+        &mut self,
+        specific_force_mps2: &[f64; 3],
+        angular_velocity_rad_s: &[f64; 3],
+    ) -> Filtered {
         let dt = self.dt;
         // Whatever arrives is saturated to plausible motion first (a NaN
         // would poison the filter states for good).
@@ -310,6 +368,23 @@ impl Washout {
             pitch_rad: angle[1] + self.tilt[1],
             yaw_rad: angle[2],
         };
+        Filtered {
+            f,
+            w,
+            m,
+            lfsf,
+            p,
+            accel,
+        }
+    }
+
+    /// The fixed and fuzzy modes: the filters' pose through the workspace
+    /// stage.
+    fn step_classical(&mut self, fl: &Filtered) -> WashoutOutput {
+        let dt = self.dt;
+        let Filtered {
+            m, lfsf, p, accel, ..
+        } = *fl;
         // The margins of the filters' pose are the next frame's fuzzy input:
         // computed by `prepare_next`, after this frame's pose has gone out.
         self.margins_due = true;
@@ -353,7 +428,7 @@ impl Washout {
 
     /// This frame's parameters: fixed, or from the fuzzy tuner.
     fn parameters(&self, margins: &[f64; 6], lfsf: &[f64; 3]) -> Fixed {
-        if self.mode == WashoutMode::Fixed {
+        if self.mode != WashoutMode::Fuzzy {
             return self.fixed;
         }
         let mut x = [0.0; N_INPUTS];

@@ -67,6 +67,11 @@ pub(crate) struct WorkspaceStage {
     inv_room: [f64; 2],
     limits: LegLimits,
     last: Pose,
+    /// The limits and the length range out of the braking zone, for the
+    /// model-predictive plan.
+    bounds: Bounds,
+    zone_lo: f64,
+    zone_hi: f64,
     /// Frames in which the leg limits acted, and forward kinematics failures.
     pub limited_frames: u64,
     pub fk_failures: u64,
@@ -87,6 +92,7 @@ impl WorkspaceStage {
             j_max: cfg.leg_jerk_max_mps3,
         };
         let limits = LegLimits::new(dt_s, bounds, legs);
+        let kept = bounds;
         // The scaled pose keeps out of the zone where a leg at rest would
         // already be braked: 1 mm more than a stop from rest needs.
         let zone = limits.rest_stop_m() + 0.001;
@@ -101,6 +107,9 @@ impl WorkspaceStage {
             ],
             limits,
             last: Pose::NEUTRAL,
+            bounds: kept,
+            zone_lo: lo,
+            zone_hi: hi,
             platform,
             limited_frames: 0,
             fk_failures: 0,
@@ -131,9 +140,50 @@ impl WorkspaceStage {
         sum.sqrt().sqrt().sqrt().sqrt()
     }
 
+    /// Take over the leg-limit state of `previous` (a live parameter
+    /// change): the legs go on from where they are, at their velocity.
+    pub(crate) fn continue_from(&mut self, previous: &WorkspaceStage) {
+        self.limits.continue_from(&previous.limits);
+        self.last = previous.last;
+    }
+
+    /// The model-predictive plan's limits: `fraction` of the room from the
+    /// neutral length to the ends of the range out of the braking zone, and
+    /// of the velocity, acceleration and jerk limits.
+    pub(crate) fn plan_limits(&self, fraction: f64) -> crate::mpc::PlanLimits {
+        let n = self.neutral_m;
+        crate::mpc::PlanLimits {
+            lo: n - fraction * (n - self.zone_lo),
+            hi: n + fraction * (self.zone_hi - n),
+            v: fraction * self.bounds.v_max,
+            a: fraction * self.bounds.a_max,
+            j: fraction * self.bounds.j_max,
+        }
+    }
+
     /// The commanded pose for the filters' pose `raw`.
     /// `raw_rot` is `raw`'s rotation matrix (the caller has it already).
     pub(crate) fn step(&mut self, raw: &Pose, raw_rot: &Matrix3<f64>) -> (Pose, WorkspaceReport) {
+        self.step_with(raw, raw_rot, true)
+    }
+
+    /// [`Self::step`] without the scaling toward neutral (the
+    /// model-predictive plan keeps to the leg limits itself; the leg limits
+    /// stay as the last safety stage).
+    pub(crate) fn step_unscaled(
+        &mut self,
+        raw: &Pose,
+        raw_rot: &Matrix3<f64>,
+    ) -> (Pose, WorkspaceReport) {
+        self.step_with(raw, raw_rot, false)
+    }
+
+    fn step_with(
+        &mut self,
+        raw: &Pose,
+        raw_rot: &Matrix3<f64>,
+        scale_toward_neutral: bool,
+    ) -> (Pose, WorkspaceReport) {
         if !self.enabled {
             return (*raw, WorkspaceReport::default());
         }
@@ -141,7 +191,7 @@ impl WorkspaceStage {
         let usage = self.usage(&legs);
         let mut pose = *raw;
         let mut scale = 1.0;
-        if usage > self.knee && usage.is_finite() {
+        if scale_toward_neutral && usage > self.knee && usage.is_finite() {
             let span = 1.0 - self.knee;
             let target = self.knee + span * ((usage - self.knee) / span).tanh();
             let mut got = usage;

@@ -5,5 +5,6 @@ hexacue_test_support::counting_allocator!();
 
 mod behaviour;
 mod common;
+mod mpc;
 mod no_alloc;
 mod paper_claims;

@@ -32,7 +32,7 @@ fn motion(k: u64) -> ([f64; 3], [f64; 3]) {
 #[test]
 fn step_does_not_allocate() {
     assert_allocator_counts();
-    for mode in [WashoutMode::Fixed, WashoutMode::Fuzzy] {
+    for mode in [WashoutMode::Fixed, WashoutMode::Fuzzy, WashoutMode::Mpc] {
         let cfg = WashoutConfig {
             mode,
             ..WashoutConfig::default()
@@ -54,7 +54,13 @@ fn step_does_not_allocate() {
                 sum += o.pose.yaw_rad;
             }
             let (limited, _) = w.workspace_counters();
-            assert!(limited > 0, "{mode:?}: the leg limits acted");
+            if mode == WashoutMode::Mpc {
+                // The plan keeps to the leg limits; it was solved each frame.
+                let solves = w.mpc_stats().map_or(0, |s| s.solves);
+                assert_eq!(solves, 2400, "{mode:?}: solved");
+            } else {
+                assert!(limited > 0, "{mode:?}: the leg limits acted");
+            }
             w.reset();
             sum
         });
@@ -65,9 +71,19 @@ fn step_does_not_allocate() {
 
 #[test]
 fn a_frame_of_the_process_loop_allocates_only_iceoryx2_loans() {
+    process_loop_allocates_only_loans("wo", Config::default());
+}
+
+#[test]
+fn a_frame_of_the_process_loop_in_mpc_mode_allocates_only_iceoryx2_loans() {
+    let mut cfg = Config::default();
+    cfg.washout.mode = WashoutMode::Mpc;
+    process_loop_allocates_only_loans("wompc", cfg);
+}
+
+fn process_loop_allocates_only_loans(name: &str, cfg: Config) {
     assert_allocator_counts();
-    let stage = StageUnderTest::new("wo");
-    let cfg = Config::default();
+    let stage = StageUnderTest::new(name);
     let mut upstream =
         FramePublisher::<VehicleMotion>::create(&stage.graph, cfg.graph.deadline_ns())
             .expect("publisher");

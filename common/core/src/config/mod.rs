@@ -13,6 +13,7 @@ pub mod graph;
 pub mod input;
 pub mod kinematics;
 pub mod log;
+pub mod mpc;
 pub mod plausibility;
 pub mod rider;
 pub mod servo;

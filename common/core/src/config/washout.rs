@@ -20,13 +20,16 @@ pub enum WashoutMode {
     /// The fuzzy tuner sets the cutoffs, the scale and the tilt-rate limit
     /// within `washout.fuzzy.outputs`.
     Fuzzy,
+    /// Model-predictive cueing (`[washout.mpc]`); the classical filters
+    /// (fixed parameters) run alongside and give a frame whose solve fails.
+    Mpc,
 }
 
 /// `[washout]` section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WashoutConfig {
-    /// `"fixed"` or `"fuzzy"`.
+    /// `"fixed"`, `"fuzzy"` or `"mpc"`.
     pub mode: WashoutMode,
     /// Translational channel (specific-force high-pass, double integration).
     pub translational: TranslationalConfig,
@@ -38,6 +41,9 @@ pub struct WashoutConfig {
     pub fuzzy: FuzzyConfig,
     /// The last stage: workspace and leg limits.
     pub workspace: super::workspace::WorkspaceConfig,
+    /// Model-predictive mode (`mode = "mpc"`).
+    #[serde(default)]
+    pub mpc: super::mpc::MpcConfig,
 }
 
 /// `[washout.translational]`, arrays per axis `[x, y, z]`.
@@ -218,6 +224,7 @@ impl Default for WashoutConfig {
             },
             fuzzy: FuzzyConfig::default(),
             workspace: super::workspace::WorkspaceConfig::default(),
+            mpc: super::mpc::MpcConfig::default(),
         }
     }
 }
@@ -385,6 +392,7 @@ impl WashoutConfig {
         )?;
         check_all("washout.rotational.scale", &r.scale, 0.0, 2.0)?;
         self.fuzzy.validate()?;
+        self.mpc.validate()?;
         self.workspace.validate()
     }
 }
