@@ -266,7 +266,11 @@ fn tuning_text(t: Option<&WashoutTuning>) -> String {
     match t {
         Some(t) => format!(
             "mode {}  generation {}\nDL {:.2} {:.2} {:.2}   AL {:.2} {:.2} {:.2}\nLFSF {:.2} {:.2} {:.2} m/s²\nω_HPFD {:.2} {:.2} {:.2}  ω_LPFD {:.2} {:.2}  ω_HPFθ {:.2} {:.2} {:.2} rad/s\nK {:.2} {:.2} {:.2}   tilt rate {:.2} deg/s",
-            if t.mode == 1 { "fixed" } else { "fuzzy" },
+            match t.mode {
+                1 => "fixed",
+                3 => "mpc",
+                _ => "fuzzy",
+            },
             t.params_generation,
             t.dl[0], t.dl[1], t.dl[2], t.al[0], t.al[1], t.al[2],
             t.lfsf_mps2[0], t.lfsf_mps2[1], t.lfsf_mps2[2],

@@ -51,6 +51,8 @@ pub struct WashoutNode {
     last: Option<(FrameHeader, WashoutOutput, bool)>,
     last_seq: u64,
     generation: u64,
+    /// MPC fallbacks seen so far (for the log).
+    mpc_fallbacks_logged: u64,
 }
 
 /// Why a live-parameter request was refused.
@@ -90,6 +92,7 @@ impl WashoutNode {
             last: None,
             last_seq: 0,
             generation: 0,
+            mpc_fallbacks_logged: 0,
         })
     }
 
@@ -126,6 +129,18 @@ impl WashoutNode {
             )?;
             // The next frame's fuzzy inputs, now that this one has gone out.
             self.washout.prepare_next();
+            if let Some(m) = self.washout.mpc_stats() {
+                // Logged at the first fallback and then every 100th.
+                if m.fallbacks > self.mpc_fallbacks_logged && m.fallbacks % 100 == 1 {
+                    tracing::warn!(
+                        fallbacks = m.fallbacks,
+                        solves = m.solves,
+                        max_solve_ms = m.max_solve_s * 1e3,
+                        "mpc solve failed or ran over its budget: the frame got the classical output"
+                    );
+                }
+                self.mpc_fallbacks_logged = m.fallbacks;
+            }
         }
         let rejected = self.guard.rejected();
         if rejected != self.started.status.status().rejected {
