@@ -42,6 +42,10 @@ fn fuzzy_beats_fixed_and_mpc_keeps_within_limits_on_every_builtin_scenario() {
             assert_eq!(r.limit_frames, 0, "{} {}: limit hit", r.scenario, r.mode);
             assert!(r.scores.workspace_peak < 1.0);
         }
-        assert_eq!(mpc.interventions, 0, "{}: supervisor stepped in", mpc.scenario);
+        assert_eq!(
+            mpc.interventions, 0,
+            "{}: supervisor stepped in",
+            mpc.scenario
+        );
     }
 }

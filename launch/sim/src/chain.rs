@@ -73,17 +73,42 @@ enum Drives {
     Emulated(Box<ServoDrives>),
 }
 
-/// The lock-step chain.
-pub struct Chain {
+/// The chain's first half: scenario, bicycle dynamics, plausibility guard,
+/// washout. It needs nothing from the second half, so a long ride can run
+/// the halves on two threads ([`Chain::into_halves`]).
+pub struct Front {
     scenario: Scenario,
     bicycle: Option<Bicycle>,
     guard: MotionGuard,
     washout: Washout,
+    frame: u64,
+    /// Per-frame wall time of `Washout::step`, ns (when asked for with
+    /// [`Chain::time_washout`]).
+    washout_ns: Option<Vec<u32>>,
+}
+
+/// What the first half hands the second, one frame.
+#[derive(Debug, Clone, Copy)]
+pub struct Cue {
+    t_s: f64,
+    driver: DriverInput,
+    motion: VehicleMotion,
+    motion_rejected: bool,
+    washout: WashoutOutput,
+}
+
+/// The chain's second half: inverse kinematics, safety supervisor, drives.
+pub struct Back {
     platform: StewartPlatform,
     supervisor: Supervisor,
     drives: Drives,
     feedback: ServoFeedback,
-    frame: u64,
+}
+
+/// The lock-step chain.
+pub struct Chain {
+    front: Front,
+    back: Back,
 }
 
 impl Chain {
@@ -106,78 +131,117 @@ impl Chain {
         supervisor.control(ControlCommand::Engage);
         let neutral = platform.inverse(&Pose::NEUTRAL);
         Ok(Chain {
-            scenario,
-            bicycle,
-            guard: MotionGuard::new(cfg.plausibility),
-            washout,
-            platform,
-            supervisor,
-            drives: Drives::Ideal,
-            feedback: ServoFeedback {
-                actual_leg_m: neutral,
-                statusword: [SW_OPERATION_ENABLED; 6],
-                ..ServoFeedback::default()
+            front: Front {
+                scenario,
+                bicycle,
+                guard: MotionGuard::new(cfg.plausibility),
+                washout,
+                frame: 0,
+                washout_ns: None,
             },
-            frame: 0,
+            back: Back {
+                platform,
+                supervisor,
+                drives: Drives::Ideal,
+                feedback: ServoFeedback {
+                    actual_leg_m: neutral,
+                    statusword: [SW_OPERATION_ENABLED; 6],
+                    ..ServoFeedback::default()
+                },
+            },
         })
+    }
+
+    /// The two halves, to run on two threads: feed every [`Front::step`]'s
+    /// cue to [`Back::step`] in order, then [`Chain::from_halves`]. The
+    /// records are the same as [`Chain::step`]'s, bit for bit.
+    pub fn into_halves(self) -> (Front, Back) {
+        (self.front, self.back)
+    }
+
+    /// The chain again, from its halves.
+    pub fn from_halves(front: Front, back: Back) -> Chain {
+        Chain { front, back }
+    }
+
+    /// Measure the wall time of every frame's `Washout::step` (room for
+    /// `frames` frames reserved now): the cue benchmark's compute time.
+    /// Two clock reads a frame; off by default.
+    pub fn time_washout(&mut self, frames: usize) {
+        self.front.washout_ns = Some(Vec::with_capacity(frames));
+    }
+
+    /// The measured washout times, ns per frame (empty unless
+    /// [`Chain::time_washout`] was called).
+    pub fn washout_ns(&self) -> &[u32] {
+        self.front.washout_ns.as_deref().unwrap_or(&[])
     }
 
     /// Carry the platform on the servo emulator instead of ideal drives:
     /// powered up at the neutral pose, it follows the supervisor's leg
     /// commands and reports actual legs, currents and states.
     pub fn with_servo(mut self, cfg: &Config) -> Result<Chain> {
-        let mut drives = ServoDrives::new(&cfg.servo, self.platform.clone(), FRAME_PERIOD_S)
+        let b = &mut self.back;
+        let mut drives = ServoDrives::new(&cfg.servo, b.platform.clone(), FRAME_PERIOD_S)
             .context("building the servo emulator from [servo]")?;
         drives
-            .power_up(&self.platform.inverse(&Pose::NEUTRAL))
+            .power_up(&b.platform.inverse(&Pose::NEUTRAL))
             .context("enabling the servo drives")?;
-        self.feedback = drives.feedback();
-        self.drives = Drives::Emulated(Box::new(drives));
+        b.feedback = drives.feedback();
+        b.drives = Drives::Emulated(Box::new(drives));
         Ok(self)
     }
 
     /// The platform model used for inverse kinematics.
     pub fn platform(&self) -> &StewartPlatform {
-        &self.platform
+        &self.back.platform
     }
 
     /// The scenario being played.
     pub fn scenario(&self) -> &Scenario {
-        &self.scenario
+        &self.front.scenario
     }
 
     /// The bicycle dynamics (`None` for vehicle-motion scenarios).
     pub fn bicycle(&self) -> Option<&Bicycle> {
-        self.bicycle.as_ref()
+        self.front.bicycle.as_ref()
     }
 
     /// The washout (its counters).
     pub fn washout(&self) -> &Washout {
-        &self.washout
+        &self.front.washout
     }
 
     /// The washout, e.g. to inject a solver failure in a test.
     pub fn washout_mut(&mut self) -> &mut Washout {
-        &mut self.washout
+        &mut self.front.washout
     }
 
     /// The safety supervisor (state, counters).
     pub fn supervisor(&self) -> &Supervisor {
-        &self.supervisor
+        &self.back.supervisor
     }
 
     /// The supervisor, for control requests (e.g. an e-stop in a test).
     pub fn supervisor_mut(&mut self) -> &mut Supervisor {
-        &mut self.supervisor
+        &mut self.back.supervisor
     }
 
     /// Frames whose vehicle motion the plausibility guard replaced.
     pub fn motion_rejected(&self) -> u64 {
-        self.guard.rejected()
+        self.front.guard.rejected()
     }
 
     /// Advance one frame.
     pub fn step(&mut self) -> FrameRecord {
+        let cue = self.front.step();
+        self.back.step(&cue)
+    }
+}
+
+impl Front {
+    /// Advance one frame: the vehicle's motion and the washout's cue.
+    pub fn step(&mut self) -> Cue {
         // Time from the frame count (no accumulated rounding).
         let t_s = self.frame as f64 * FRAME_PERIOD_S;
         self.frame += 1;
@@ -193,9 +257,27 @@ impl Chain {
         };
         let rejected_before = self.guard.rejected();
         let motion = self.guard.admit(&raw);
+        let started = self.washout_ns.is_some().then(std::time::Instant::now);
         let washout = self
             .washout
             .step(&motion.specific_force_mps2, &motion.angular_velocity_rad_s);
+        if let (Some(t0), Some(times)) = (started, self.washout_ns.as_mut()) {
+            times.push(u32::try_from(t0.elapsed().as_nanos()).unwrap_or(u32::MAX));
+        }
+        Cue {
+            t_s,
+            driver,
+            motion,
+            motion_rejected: self.guard.rejected() > rejected_before,
+            washout,
+        }
+    }
+}
+
+impl Back {
+    /// Carry one frame's cue to the drives.
+    pub fn step(&mut self, cue: &Cue) -> FrameRecord {
+        let washout = cue.washout;
         let legs_m = self.platform.inverse(&washout.pose);
         let command = self.supervisor.check(&SupervisorInput {
             frames: 1,
@@ -232,10 +314,10 @@ impl Chain {
             }
         };
         FrameRecord {
-            t_s,
-            driver,
-            motion,
-            motion_rejected: self.guard.rejected() > rejected_before,
+            t_s: cue.t_s,
+            driver: cue.driver,
+            motion: cue.motion,
+            motion_rejected: cue.motion_rejected,
             washout,
             legs_m,
             command,

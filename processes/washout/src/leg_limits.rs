@@ -105,8 +105,8 @@ impl LegLimits {
         self.r = p;
     }
 
-    /// Carry on from `previous`'s legs (positions, velocities,
-    /// accelerations, last target), with this one's limits.
+    /// Take over the motion state (legs, velocities, accelerations, last
+    /// target) of `previous`; the limits stay this one's.
     pub(crate) fn continue_from(&mut self, previous: &LegLimits) {
         self.p = previous.p;
         self.v = previous.v;

@@ -5,9 +5,7 @@
 
 use std::time::Duration;
 
-use hexacue_common::constants::GRAVITY_MPS2;
 use hexacue_common::Pose;
-use nalgebra::Vector3;
 
 use super::{Filtered, Tuning, Washout, WashoutOutput};
 use crate::euler::EulerTrig;
@@ -94,20 +92,13 @@ impl Washout {
         self.pose = command;
         self.pose_trig = EulerTrig::of(&command);
         self.margins_due = true;
-        // Felt force of the commanded pose: the second difference of its
-        // position, rotated into the platform frame.
-        let [p1, p2] = self.commanded;
-        let p0 = [c[0], c[1], c[2]];
-        let a = Vector3::from(core::array::from_fn(|i| {
-            (p0[i] - 2.0 * p1[i] + p2[i]) / (dt * dt)
-        }));
-        self.commanded = [p0, p1];
+        // Felt force of the commanded pose (as in every mode).
         let rot = self.pose_trig.matrix();
-        let felt = rot.transpose() * (a + Vector3::new(0.0, 0.0, GRAVITY_MPS2));
+        let felt = self.felt_force(&command, Some(&rot));
         let (m, p) = (fl.m, fl.p);
         WashoutOutput {
             pose: command,
-            platform_specific_force_mps2: [felt.x, felt.y, felt.z],
+            platform_specific_force_mps2: felt,
             tuning: Tuning {
                 dl: [m[0], m[1], m[2]],
                 al: [m[3], m[4], m[5]],
