@@ -207,6 +207,16 @@ impl Chain {
         self.front.bicycle.as_ref()
     }
 
+    /// The washout (its counters).
+    pub fn washout(&self) -> &Washout {
+        &self.front.washout
+    }
+
+    /// The washout, e.g. to inject a solver failure in a test.
+    pub fn washout_mut(&mut self) -> &mut Washout {
+        &mut self.front.washout
+    }
+
     /// The safety supervisor (state, counters).
     pub fn supervisor(&self) -> &Supervisor {
         &self.back.supervisor
