@@ -210,23 +210,15 @@ pub fn variants(cfg: &Config, modes: &[String], presets: &[String]) -> Result<Ve
     Ok(out)
 }
 
-/// One channel's scores in the JSON.
+/// One channel's scores in the JSON: its name and the fields of its
+/// [`ChannelScore`](hexacue_analysis::scores::ChannelScore), side by side.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct ChannelRow {
     /// `f_x` … `w_yaw`.
     pub channel: &'static str,
-    /// RMS of the perceived error (m/s² or rad/s).
-    pub rms_error: f64,
-    /// Peak |perceived error|.
-    pub peak_error: f64,
-    /// Pearson correlation of the perceived signals.
-    pub correlation: Option<f64>,
-    /// Lag of the cross-correlation peak, s.
-    pub delay_s: Option<f64>,
-    /// Opposite-sign episodes above threshold.
-    pub false_cues: usize,
-    /// Their total time, s.
-    pub false_cue_s: f64,
+    /// RMS and peak perceived error, correlation, delay, false cues.
+    #[serde(flatten)]
+    pub score: hexacue_analysis::scores::ChannelScore,
 }
 
 /// Washout compute time per frame, µs.
@@ -401,12 +393,7 @@ pub fn bench(
                 .zip(&s.channels)
                 .map(|(name, c)| ChannelRow {
                     channel: name,
-                    rms_error: c.rms_error,
-                    peak_error: c.peak_error,
-                    correlation: c.correlation,
-                    delay_s: c.delay_s,
-                    false_cues: c.false_cues,
-                    false_cue_s: c.false_cue_s,
+                    score: *c,
                 })
                 .collect(),
             false_cues: s.false_cues(),
@@ -492,7 +479,7 @@ pub fn markdown(r: &BenchReport) -> String {
     }
     s.push_str("\n| ride | split | variant | fitness | RMS f_x f_y f_z (m/s²) | RMS roll pitch yaw (deg/s) | peak f_x f_y f_z (m/s²) | peak roll pitch yaw (deg/s) | corr f_x f_y / roll yaw | delay f_x f_y (s) | false cues | peak / RMS leg use | limit frames | interventions | washout µs p50 / p99 |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for row in &r.rows {
-        let c = &row.channels;
+        let c: Vec<_> = row.channels.iter().map(|c| c.score).collect();
         s.push_str(&format!(
             "| {} | {} | {} | {:.3} | {:.3} {:.3} {:.3} | {:.2} {:.2} {:.2} | {:.3} {:.3} {:.3} | {:.2} {:.2} {:.2} | {} {} / {} {} | {} {} | {} | {:.0} % / {:.0} % | {} | {} | {:.2} / {:.2} |\n",
             row.ride,
