@@ -43,6 +43,23 @@ pub struct Tuning {
     pub tilt_rate_limit_rad_s: f64,
 }
 
+impl Tuning {
+    /// The tuning record of margins `m` (`[DL x y z, AL roll pitch yaw]`),
+    /// LFSF `lfsf` and the parameters `p` of a frame.
+    fn of(m: &[f64; 6], lfsf: [f64; 3], p: &Fixed) -> Tuning {
+        Tuning {
+            dl: [m[0], m[1], m[2]],
+            al: [m[3], m[4], m[5]],
+            lfsf,
+            w_hpf_d_rad_s: p.w_hpf_d,
+            w_lpf_d_rad_s: p.w_lpf_d,
+            w_hpf_theta_rad_s: p.w_hpf_theta,
+            k: p.k,
+            tilt_rate_limit_rad_s: p.tilt_rate,
+        }
+    }
+}
+
 /// One frame of washout output.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WashoutOutput {
@@ -382,16 +399,7 @@ impl Washout {
         WashoutOutput {
             pose: command,
             platform_specific_force_mps2: felt,
-            tuning: Tuning {
-                dl: [m[0], m[1], m[2]],
-                al: [m[3], m[4], m[5]],
-                lfsf,
-                w_hpf_d_rad_s: p.w_hpf_d,
-                w_lpf_d_rad_s: p.w_lpf_d,
-                w_hpf_theta_rad_s: p.w_hpf_theta,
-                k: p.k,
-                tilt_rate_limit_rad_s: p.tilt_rate,
-            },
+            tuning: Tuning::of(&m, lfsf, &p),
             workspace: ws,
         }
     }

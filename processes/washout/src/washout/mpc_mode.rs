@@ -99,16 +99,7 @@ impl Washout {
         WashoutOutput {
             pose: command,
             platform_specific_force_mps2: felt,
-            tuning: Tuning {
-                dl: [m[0], m[1], m[2]],
-                al: [m[3], m[4], m[5]],
-                lfsf: fl.lfsf,
-                w_hpf_d_rad_s: p.w_hpf_d,
-                w_lpf_d_rad_s: p.w_lpf_d,
-                w_hpf_theta_rad_s: p.w_hpf_theta,
-                k: p.k,
-                tilt_rate_limit_rad_s: p.tilt_rate,
-            },
+            tuning: Tuning::of(&m, fl.lfsf, &p),
             workspace: ws,
         }
     }
