@@ -81,7 +81,15 @@ fn detected(f: &Frame<LegCommand>) -> bool {
 fn recovery(legs: &[Frame<LegCommand>], at: usize) -> Option<(usize, usize)> {
     let at = at.min(legs.len());
     let from = legs[..at].iter().rposition(is_running).unwrap_or(at);
-    let left = from + legs[from..].iter().position(detected)?;
+    // A restarted supervisor host (kinematics) publishes its first commands
+    // (stopped, parked) from a new publisher, and the observer's subscriber
+    // may connect to it only after them: then the first command it sees of
+    // the new supervisor is `engaging`. Running is followed by engaging only
+    // through a restart or a park, so it too shows the ride left running.
+    let left = from
+        + legs[from..].iter().position(|f| {
+            detected(f) || f.value.supervisor_state == SupervisorState::Engaging.code()
+        })?;
     let back = left + legs[left..].iter().position(is_running)?;
     Some((left, back))
 }
